@@ -1,0 +1,74 @@
+"""One error base class, specific subclasses that build their own messages."""
+
+from __future__ import annotations
+
+
+class RepacError(Exception):
+    """Base of every error repac raises on purpose."""
+
+
+class DescriptionError(RepacError):
+    """A skill description is invalid; names the skill and the field."""
+
+    def __init__(self, skill: str, field: str, problem: str) -> None:
+        self.skill, self.field, self.problem = skill, field, problem
+        super().__init__(f"skill {skill!r}: {field}: {problem}")
+
+
+class ParameterError(RepacError):
+    """Parameters passed to a skill do not match its description."""
+
+    def __init__(self, skill: str, problems: list[str]) -> None:
+        self.skill, self.problems = skill, problems
+        super().__init__(f"skill {skill!r}: " + "; ".join(problems))
+
+
+class TransitionError(RepacError):
+    """A command is not allowed in the skill's current state; nothing changed."""
+
+    def __init__(self, skill: str, state: str, command: str) -> None:
+        self.skill, self.state, self.command = skill, state, command
+        super().__init__(f"skill {skill!r} in state {state} refuses command {command!r}")
+
+
+class SkillFailed(RepacError):
+    """A skill ended in ABORTED or STOPPED instead of COMPLETE."""
+
+    def __init__(self, skill: str, state: str, error: str | None) -> None:
+        self.skill, self.state, self.error = skill, state, error
+        reason = f": {error}" if error else ""
+        super().__init__(f"skill {skill!r} ended {state}{reason}")
+
+
+class UnknownSkillError(RepacError):
+    """No skill of that name is registered."""
+
+    def __init__(self, name: str, known: list[str]) -> None:
+        self.name = name
+        hint = ", ".join(sorted(known)) or "none"
+        super().__init__(f"unknown skill {name!r} (registered: {hint})")
+
+
+class PluginError(RepacError):
+    """A plugin could not be loaded or registered something invalid."""
+
+
+class PlanError(RepacError):
+    """An action plan is malformed; names the file, the step and the field."""
+
+    def __init__(self, source: str, problems: list[str]) -> None:
+        self.source, self.problems = source, problems
+        body = "\n  ".join(problems)
+        super().__init__(f"{source}: invalid action plan:\n  {body}")
+
+
+class ConfigError(RepacError):
+    """The application configuration is invalid; names the file and the key."""
+
+    def __init__(self, source: str, key: str, problem: str) -> None:
+        self.source, self.key, self.problem = source, key, problem
+        super().__init__(f"{source}: {key}: {problem}")
+
+
+class RobotError(RepacError):
+    """A robot refused a command before moving (unreachable, out of limits...)."""
