@@ -276,7 +276,7 @@ class _ScriptRun(FlowRun):
         self.finished = False
         self.outcome: str | None = None
         self.error: str | None = None
-        self.results: dict[str, Any] = {}  # type: ignore[assignment]
+        self.output: dict[str, Any] = {}
         self.thread = threading.Thread(target=self._main, name=f"script:{skill.name}", daemon=True)
 
     @property
@@ -286,17 +286,20 @@ class _ScriptRun(FlowRun):
     def _main(self) -> None:
         self.skill._script_runs.run = self
         try:
-            self.results = dict(self.fn(self.skill) or {})
+            self.output = dict(self.fn(self.skill) or {})
             self.outcome = "succeeded"
         except SkillInterrupted:
             self.outcome = "stopped"
         except Exception as error:  # noqa: BLE001 - the composite reports it
             self.outcome = "failed"
-            self.error = error if isinstance(error, RepacError) else f"{type(error).__name__}: {error}"
-            self.error = str(self.error)
+            self.error = str(error) if isinstance(error, RepacError) else f"{type(error).__name__}: {error}"
         with self.signal:
             self.finished = True
             self.signal.notify_all()
+
+    @property
+    def results(self) -> dict[str, Any]:
+        return self.output
 
     def call(self, skill_name: str, parameters: dict[str, Any]) -> dict[str, Any]:
         """On the script thread: ask the driver to run a child and wait for it."""

@@ -81,3 +81,13 @@ def repac_task_started(task: Any) -> None:
 @hookspec
 def repac_task_finished(task: Any) -> None:
     """Called when a task has ended (done, failed or stopped); ``task.status`` says which."""
+
+
+# -- command line --------------------------------------------------------------------
+@hookspec
+def repac_register_commands(register: Callable[..., None]) -> None:
+    """Add ``repac`` subcommands: ``register(name, help, configure, handler)``.
+
+    ``configure(parser)`` adds the subcommand's arguments to an argparse parser;
+    ``handler(manager, args) -> int`` runs it and returns the exit code.
+    """

@@ -1,0 +1,70 @@
+"""An application: the configured robot, skills and components, ready to run tasks."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Callable
+
+from .config import DEFAULT_FILE, AppConfig, load_config
+from .controller import RobotController
+from .errors import PluginError
+from .manager import SkillsManager
+from .plan import ActionPlan, load_plan, parse_plan
+from .task import Progress, Task, TaskController
+
+
+class Application:
+    """Wires a configuration to the skills manager, the robot and the controllers.
+
+    ``strict=True`` refuses to start when any plugin failed to load.
+    """
+
+    def __init__(self, config: AppConfig | None = None, *, manager: SkillsManager | None = None,
+                 robot: Any = None, strict: bool = False,
+                 on_progress: Callable[[Progress], None] | None = None) -> None:
+        self.config = config or AppConfig()
+        self.manager = manager or SkillsManager()
+        report = self.manager.report if self.manager.report.rows else self.manager.load()
+        if strict and not report.ok:
+            raise PluginError("plugins failed to load:\n" + "\n".join(
+                f"  {r.kind} {r.name} ({r.distribution} {r.version}): {r.reason}" for r in report.failures))
+        if robot is None and self.config.robot:
+            robot = self.manager.make_robot(self.config.robot, self.config.robot_config)
+        self.robot = robot
+        services = {name: self.manager.make_service(name, settings)
+                    for name, settings in self.config.components.items()}
+        self.context = self.manager.context(robot=robot, services=services)
+        hook = self.manager.plugin_manager.hook
+        self.tasks = TaskController(self.manager.create, self.context, on_progress)
+        self.controller = RobotController(self.tasks, on_task=lambda what, task: (
+            hook.repac_task_started(task=task) if what == "started" else hook.repac_task_finished(task=task)))
+
+    @classmethod
+    def from_file(cls, path: str | Path | None = None, **kwargs: Any) -> Application:
+        """Load ``path`` (default ``./repac.toml`` if it exists, else the defaults)."""
+        if path is None:
+            path = Path(DEFAULT_FILE) if Path(DEFAULT_FILE).exists() else None
+        return cls(load_config(path) if path else None, **kwargs)
+
+    def load_plan(self, path: str | Path) -> ActionPlan:
+        """Read and check a plan file against the installed skills."""
+        return load_plan(path, self.manager.describe)
+
+    def parse_plan(self, data: Any, source: str = "<plan>") -> ActionPlan:
+        return parse_plan(data, self.manager.describe, source)
+
+    def submit(self, plan: ActionPlan) -> Task:
+        """Queue the plan on the robot controller; returns the task."""
+        return self.controller.submit(plan)
+
+    def run(self, plan: ActionPlan, timeout: float | None = None) -> Task:
+        """Submit the plan and wait until it has finished."""
+        task = self.submit(plan)
+        task.wait(timeout)
+        return task
+
+    def close(self) -> None:
+        self.controller.shutdown()
+        close = getattr(self.robot, "close", None)
+        if callable(close):
+            close()
