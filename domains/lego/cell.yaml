@@ -62,7 +62,7 @@ gripper:
   stroke: 0.085
   tcp_offset: 0.150        # m, flange to TCP (centre between the pads)
   palm_length: 0.095       # m, flange to the finger roots
-  pad: {half_thickness: 0.0025, half_width: 0.011, half_height: 0.007}
+  pad: {half_thickness: 0.0025, half_width: 0.007, half_height: 0.007}
   pad_friction: [1.0, 0.01, 0.0001]
   pad_solref: [0.004, 1]           # CELL_FACTS: stiff pads or bricks are squeezed through
   pad_solimp: [0.99, 0.999, 0.001]

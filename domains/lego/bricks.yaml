@@ -1,0 +1,23 @@
+# LEGO brick types and colours.
+# Real LEGO: 8.0 mm stud pitch, 9.6 mm body height, 0.1 mm play on each side, so a
+# 2x2 is 15.8 x 15.8 x 9.6 mm. Bricks are modelled as flat boxes without studs
+# (CELL_FACTS: stacking worked 100/100 with flat boxes; studs cost 2.5x the time).
+pitch: 0.008
+body_height: 0.0096
+friction: [0.8, 0.005, 0.0001]
+types:
+  brick_2x2:
+    studs: [2, 2]
+    half_size: [0.0079, 0.0079, 0.0048]
+    mass: 0.0011          # kg (real 2x2: 1.1 g)
+  brick_2x4:
+    studs: [4, 2]         # long axis along the brick's x
+    half_size: [0.0159, 0.0079, 0.0048]
+    mass: 0.0023          # kg (real 2x4: 2.3 g)
+colours:
+  red:    [0.79, 0.10, 0.09, 1.0]
+  blue:   [0.05, 0.34, 0.75, 1.0]
+  yellow: [0.98, 0.80, 0.18, 1.0]
+  green:  [0.15, 0.55, 0.22, 1.0]
+  white:  [0.95, 0.95, 0.95, 1.0]
+  black:  [0.10, 0.10, 0.10, 1.0]

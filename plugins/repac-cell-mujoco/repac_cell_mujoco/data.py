@@ -1,0 +1,108 @@
+"""Cell, brick and product data read from the YAML files in ``domains/lego``."""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+DATA_ENV = "REPAC_LEGO_DATA"
+"""Environment variable naming the folder with the cell's YAML files."""
+
+_FILES = ("cell.yaml", "layout.yaml", "bricks.yaml", "products.yaml")
+
+
+@dataclass(frozen=True)
+class JointSpec:
+    """One arm axis: limits (rad), speed (rad/s), acceleration (rad/s^2), gains."""
+
+    name: str
+    lower: float
+    upper: float
+    speed: float
+    accel: float
+    armature: float
+    kp: float
+    kv: float
+
+
+@dataclass(frozen=True)
+class BrickType:
+    """A brick type: studs (x, y), box half sizes (m) and mass (kg)."""
+
+    name: str
+    studs: tuple[int, int]
+    half_size: tuple[float, float, float]
+    mass: float
+
+
+@dataclass(frozen=True)
+class CellData:
+    """Everything the scene is built from; the raw YAML sections stay available."""
+
+    folder: Path
+    cell: dict[str, Any]
+    layout: dict[str, Any]
+    bricks: dict[str, Any]
+    products: dict[str, Any]
+
+    @property
+    def joints(self) -> tuple[JointSpec, ...]:
+        return tuple(_joint(j) for j in self.cell["arm"]["joints"])
+
+    @property
+    def brick_types(self) -> dict[str, BrickType]:
+        return {
+            name: BrickType(name, tuple(t["studs"]), tuple(t["half_size"]), float(t["mass"]))
+            for name, t in self.bricks["types"].items()
+        }
+
+    @property
+    def table_top(self) -> float:
+        return float(self.cell["table"]["height"])
+
+
+def _joint(raw: dict[str, Any]) -> JointSpec:
+    lower, upper = (math.radians(v) for v in raw["range_deg"])
+    return JointSpec(
+        name=raw["name"],
+        lower=lower,
+        upper=upper,
+        speed=math.radians(raw["speed_deg"]),
+        accel=math.radians(raw["accel_deg"]),
+        armature=float(raw["armature"]),
+        kp=float(raw["kp"]),
+        kv=float(raw["kv"]),
+    )
+
+
+def find_data_folder(start: Path | None = None) -> Path:
+    """Locate ``domains/lego``: ``$REPAC_LEGO_DATA``, else the nearest ancestor holding it.
+
+    Ancestors of ``start`` (default: the working directory) are searched first,
+    then those of this file, which finds the folder in a source checkout.
+    """
+    if os.environ.get(DATA_ENV):
+        return Path(os.environ[DATA_ENV])
+    for origin in (Path(start or Path.cwd()).resolve(), Path(__file__).resolve()):
+        for folder in (origin, *origin.parents):
+            candidate = folder / "domains" / "lego"
+            if (candidate / "cell.yaml").is_file():
+                return candidate
+    raise FileNotFoundError(
+        f"no domains/lego/cell.yaml found; set {DATA_ENV} or pass data_dir"
+    )
+
+
+def load_cell_data(folder: str | Path | None = None) -> CellData:
+    """Read the four YAML files of the cell from ``folder`` (default: found)."""
+    folder = Path(folder) if folder is not None else find_data_folder()
+    sections = {}
+    for name in _FILES:
+        with open(folder / name, encoding="utf-8") as f:
+            sections[name.removesuffix(".yaml")] = yaml.safe_load(f)
+    return CellData(folder=folder, **sections)
