@@ -5,6 +5,10 @@
 pitch: 0.008
 body_height: 0.0096
 friction: [0.8, 0.005, 0.0001]
+# Stiff contacts like the finger pads (CELL_FACTS): with MuJoCo's defaults a 1 g
+# brick sinks ~0.2 mm into what it rests on, and a stack sinks a layer at a time.
+solref: [0.004, 1]
+solimp: [0.99, 0.999, 0.001]
 types:
   brick_2x2:
     studs: [2, 2]

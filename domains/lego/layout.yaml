@@ -29,7 +29,7 @@ tray_geometry:
   floor_thickness: 0.003
   rim_height: 0.006
   rim_thickness: 0.004
-  margin: 0.02            # m from the outer compartments to the rim
+  margin: 0.036           # m from the outer compartments to the rim (open fingers fit)
   rgba: [0.55, 0.55, 0.6, 1.0]
 
 storage:

@@ -186,7 +186,9 @@ def _gripper(root: mjcf.RootElement, flange: mjcf.Element, data: CellData) -> No
     body.add("site", name=TCP_SITE, pos=[0, 0, tcp], size=[0.002], rgba=[1, 0, 0, 1], group=2)
     pad = g["pad"]
     t, w, hh = pad["half_thickness"], pad["half_width"], pad["half_height"]
-    link_h = (tcp + hh - palm) / 2
+    # The finger links end at the pads' upper edge: below it only the pads stick out,
+    # so open fingers fit between a brick and its neighbours or a tray rim.
+    link_h = (tcp - hh + 0.002 - palm) / 2
     for side, sign in (("left", 1), ("right", -1)):
         finger = body.add("body", name=f"finger_{side}", gravcomp=1)
         finger.add("joint", name=f"finger_{side}", type="slide", axis=[sign, 0, 0],
@@ -205,7 +207,7 @@ def _gripper(root: mjcf.RootElement, flange: mjcf.Element, data: CellData) -> No
     width.add("joint", joint="finger_right", coef=1)
     fmax = g["force_range"][1]
     root.actuator.add("general", name=GRIPPER_ACTUATOR, tendon="width", gainprm=[g["kp"]],
-                      biastype="affine", biasprm=[0, -g["kp"], 0], ctrlrange=[0, g["stroke"]],
+                      biastype="affine", biasprm=[0, -g["kp"], 0], ctrlrange=[-0.2, g["stroke"]],  # below 0: squeeze harder
                       forcerange=[-fmax, fmax])
 
 
@@ -214,7 +216,8 @@ def _brick(root: mjcf.RootElement, data: CellData, brick: BrickInstance) -> None
     body = root.worldbody.add("body", name=brick.name, pos=brick.pose[:3], quat=brick.pose[3:])
     body.add("freejoint", name=brick.name)
     body.add("geom", name=brick.name, type="box", size=spec.half_size, mass=spec.mass,
-             rgba=data.bricks["colours"][brick.colour], friction=data.bricks["friction"], **_BRICK)
+             rgba=data.bricks["colours"][brick.colour], friction=data.bricks["friction"],
+             solref=data.bricks["solref"], solimp=data.bricks["solimp"], **_BRICK)
 
 
 def _camera(root: mjcf.RootElement, data: CellData) -> None:

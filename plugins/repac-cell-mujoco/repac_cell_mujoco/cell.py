@@ -1,0 +1,402 @@
+"""The simulated LEGO cell: a :class:`repac_core.robot.Robot` on MuJoCo.
+
+Control scheme: every arm joint has a PD position servo with velocity
+feed-forward (two MuJoCo actuators: ``kp (q_ref - q)`` and ``kv (qdot_ref -
+qdot)``), gravity is compensated (``gravcomp``), and the motor's reflected inertia
+is modelled as joint armature. Trajectories are generated here, evaluated at
+every physics step and fed to the servos, so the arm is fully dynamic and every
+contact is physical. The gripper is one force-limited position actuator on the
+opening width of two coupled slide fingers.
+
+Time: physics advances only while a motion is stepped (``step``/``decelerate``,
+one control cycle of ``control_substeps`` physics steps each) or while
+:meth:`MujocoCell.settle` runs. Setpoints persist between calls, so a motion
+that is no longer stepped leaves the arm holding its last setpoint and the
+gripper squeezing.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Callable, Sequence
+
+import mujoco
+import numpy as np
+from dm_control import mjcf
+from repac_core.robot import CameraFrame, GripperState, RobotInfo
+
+from . import layout as layout_mod
+from . import scene
+from .camera import Cameras
+from .data import CellData, load_cell_data
+from .errors import RobotError
+from .kinematics import Kinematics
+from .motion import ArmMotion, GripMotion, _CellMotion
+from .poses import Pose, angle_between, make_pose, slerp, split
+from .trajectory import JointPath, SampledPath, scaling_limits
+
+_LINEAR_STEP = 0.002  # m between IK samples of a straight-line motion
+_LINEAR_ANGLE_STEP = math.radians(1.0)
+_MAX_KNOT_JUMP = 0.1  # rad between neighbouring samples: more means a singularity or flip
+
+
+class MujocoCell:
+    """The example cell. Build it with :func:`create` or ``MujocoCell(config)``.
+
+    Config keys (all optional): ``data_dir`` (folder with the YAML files, default
+    ``domains/lego`` found from the working directory), ``seed`` (scatter of the
+    loose bricks, default 0), ``name`` (robot name, default the arm's name).
+    """
+
+    def __init__(self, config: dict[str, Any] | None = None) -> None:
+        config = dict(config or {})
+        self.data: CellData = load_cell_data(config.get("data_dir"))
+        self.seed = int(config.get("seed", 0))
+        self.bricks = {b.name: b for b in layout_mod.initial_bricks(self.data, self.seed)}
+        self.mjcf_model = scene.build_model(self.data, list(self.bricks.values()))
+        self.physics = mjcf.Physics.from_mjcf_model(self.mjcf_model)
+        self.model: mujoco.MjModel = self.physics.model.ptr
+        self.mjdata: mujoco.MjData = self.physics.data.ptr
+        self._setup_indices()
+        self._setup_limits(config)
+        self.kinematics = Kinematics(self.model, self.info.joint_names, scene.TCP_SITE)
+        self.cameras = Cameras(self.model, self.data.cell["camera"])
+        self._active: _CellMotion | None = None
+        self.reset()
+
+    # -- set-up -----------------------------------------------------------------
+    def _setup_indices(self) -> None:
+        m = self.model
+        names = [j.name for j in self.data.joints]
+        self._qadr = np.array([m.jnt_qposadr[m.joint(n).id] for n in names])
+        self._dadr = np.array([m.jnt_dofadr[m.joint(n).id] for n in names])
+        self._act_pos = np.array([m.actuator(f"{n}_pos").id for n in names])
+        self._act_vel = np.array([m.actuator(f"{n}_vel").id for n in names])
+        self._act_grip = m.actuator(scene.GRIPPER_ACTUATOR).id
+        self._finger_q = [m.jnt_qposadr[m.joint(n).id] for n in scene.FINGER_JOINTS]
+        self._finger_v = [m.jnt_dofadr[m.joint(n).id] for n in scene.FINGER_JOINTS]
+        self._pads = [m.geom(n).id for n in scene.PAD_GEOMS]
+        self._gripper_bodies = {m.body(n).id for n in ("gripper", "finger_left", "finger_right")}
+
+    def _setup_limits(self, config: dict[str, Any]) -> None:
+        cell, arm, grip = self.data.cell, self.data.cell["arm"], self.data.cell["gripper"]
+        joints = self.data.joints
+        self.timestep = float(cell["physics"]["timestep"])
+        self.substeps = int(cell["physics"]["control_substeps"])
+        self.control_period = self.timestep * self.substeps
+        self.speed_limits = np.array([j.speed for j in joints])
+        self.accel_limits = np.array([j.accel for j in joints])
+        self.settle_tolerance = float(arm["settle_tolerance"])
+        self.settle_speed = float(arm["settle_speed"])
+        self.settle_timeout = float(arm["settle_timeout"])
+        self.gripper_close_speed = float(grip["close_speed"])
+        self.gripper_open_speed = float(grip["open_speed"])
+        self.gripper_kp = float(grip["kp"])
+        self.gripper_stroke = float(grip["stroke"])
+        self.force_range = tuple(grip["force_range"])
+        self._contact_threshold = float(grip["contact_force_threshold"])
+        self.home = np.radians(arm["home_deg"])
+        self.info = RobotInfo(
+            name=str(config.get("name", arm["name"])),
+            joint_names=tuple(j.name for j in joints),
+            joint_limits=tuple((j.lower, j.upper) for j in joints),
+            joint_speed_limits=tuple(float(v) for v in self.speed_limits),
+            capabilities=frozenset({"joint_motion", "cartesian_motion", "gripper", "rgbd_camera"}),
+            max_tcp_speed=float(arm["max_tcp_speed"]),
+        )
+
+    def reset(self, joints: Sequence[float] | None = None, gripper_width: float | None = None) -> None:
+        """Bricks back to their starting poses, arm at ``joints`` (default home), time 0."""
+        mujoco.mj_resetData(self.model, self.mjdata)
+        q = self.home if joints is None else np.asarray(joints, float)
+        width = self.gripper_stroke if gripper_width is None else float(gripper_width)
+        self.mjdata.qpos[self._qadr] = q
+        for j in self._finger_q:
+            self.mjdata.qpos[j] = width / 2
+        self._q_ref = q.copy()
+        self._width_ref = width
+        self._command_arm(q, None)
+        self._command_gripper(width)
+        self._set_grip_force(float(self.data.cell["gripper"]["default_force"]))
+        self._active = None
+        mujoco.mj_forward(self.model, self.mjdata)
+
+    # -- Robot protocol: state --------------------------------------------------
+    def joint_positions(self) -> tuple[float, ...]:
+        """Measured joint positions (rad)."""
+        return tuple(float(v) for v in self._arm_q())
+
+    def tcp_pose(self) -> Pose:
+        """Measured TCP pose (the point between the finger pads)."""
+        pos, quat = self.kinematics.fk(self._arm_q())
+        return make_pose(pos, quat)
+
+    def gripper_width(self) -> float:
+        return float(sum(self.mjdata.qpos[j] for j in self._finger_q))
+
+    def gripper_state(self) -> GripperState:
+        """Width (m), squeezing force (N, the weaker pad's normal force on the held
+        object) and ``holding``: both pads press one object with at least the
+        contact threshold."""
+        forces = self._pad_forces()
+        best = 0.0
+        for body, (left, right) in forces.items():
+            best = max(best, min(left, right))
+        holding = best >= self._contact_threshold and self.gripper_width() > 5e-4
+        return GripperState(width=self.gripper_width(), force=best, holding=holding)
+
+    def held_object(self) -> str | None:
+        """Name of the body both pads squeeze, or None (for tests and the blackboard)."""
+        forces = self._pad_forces()
+        if not forces:
+            return None
+        body, (left, right) = max(forces.items(), key=lambda kv: min(kv[1]))
+        if min(left, right) < self._contact_threshold:
+            return None
+        return self.model.body(body).name
+
+    # -- Robot protocol: motions ------------------------------------------------
+    def move_joints(self, target: Sequence[float], velocity: float) -> ArmMotion:
+        """Joint-space straight line to ``target`` at ``velocity`` x the speed limits."""
+        q1 = self._check_joints(target)
+        if not (isinstance(velocity, (int, float)) and 0.0 < velocity <= 1.0):
+            raise RobotError(f"joint velocity must be a fraction in (0, 1] of the limits, got {velocity!r}")
+        path = JointPath(self._q_ref.copy(), q1)
+        sdot, sddot = scaling_limits(path, self.speed_limits * velocity, self.accel_limits)
+        return ArmMotion(self, path, sdot, sddot)
+
+    def move_to_pose(self, pose: Pose, velocity: float) -> ArmMotion:
+        """Joint-interpolated motion to ``pose``; the TCP never exceeds ``velocity`` m/s."""
+        self._check_tcp_speed(velocity)
+        position, quat = self._check_pose(pose)
+        q1 = self._solve(position, quat, self._q_ref)
+        path = JointPath(self._q_ref.copy(), q1)
+        cap = velocity / max(self._tcp_path_length_rate(path), 1e-9)
+        sdot, sddot = scaling_limits(path, self.speed_limits, self.accel_limits, cap)
+        return ArmMotion(self, path, sdot, sddot)
+
+    def move_linear(self, pose: Pose, velocity: float) -> ArmMotion:
+        """Straight TCP line (position linear, orientation slerp) at ``velocity`` m/s."""
+        self._check_tcp_speed(velocity)
+        position, quat = self._check_pose(pose)
+        p0, r0 = self.kinematics.fk(self._q_ref)
+        length = float(np.linalg.norm(position - p0))
+        angle = angle_between(r0, quat)
+        n = max(2, math.ceil(length / _LINEAR_STEP), math.ceil(angle / _LINEAR_ANGLE_STEP)) + 1
+        knots = [self._q_ref.copy()]
+        for i in range(1, n):
+            t = i / (n - 1)
+            result = self.kinematics.solve(p0 + t * (position - p0), slerp(r0, quat, t), knots[-1])
+            if not result.converged:
+                raise RobotError(self._unreachable_message(position, result, f"at {t:.0%} of the line"))
+            if np.max(np.abs(result.q - knots[-1])) > _MAX_KNOT_JUMP:
+                raise RobotError(f"the straight line to {tuple(np.round(position, 4))} passes a singularity "
+                                 f"or needs a configuration change at {t:.0%}")
+            knots.append(result.q)
+        path = SampledPath(np.array(knots))
+        cap = velocity / length if length > 1e-9 else math.inf
+        sdot, sddot = scaling_limits(path, self.speed_limits, self.accel_limits, cap)
+        return ArmMotion(self, path, sdot, sddot)
+
+    def grip(self, width: float, force: float) -> GripMotion:
+        """Fingers towards ``width`` (m, 0 to the stroke), squeezing with at most ``force`` N."""
+        if not (isinstance(width, (int, float)) and 0.0 <= width <= self.gripper_stroke):
+            raise RobotError(f"gripper width must be within [0, {self.gripper_stroke}] m, got {width!r}")
+        lo, hi = self.force_range
+        if not (isinstance(force, (int, float)) and lo <= force <= hi):
+            raise RobotError(f"grip force must be within [{lo}, {hi}] N, got {force!r}")
+        return GripMotion(self, float(width), float(force))
+
+    def capture(self, camera: str) -> CameraFrame:
+        """Render an RGB-D frame of the named camera (off-screen, ``MUJOCO_GL=egl``)."""
+        if camera not in self.cameras.names:
+            raise RobotError(f"unknown camera {camera!r} (cameras: {', '.join(self.cameras.names)})")
+        return self.cameras.capture(camera, self.mjdata)
+
+    # -- extras for tests and benchmarks -----------------------------------------
+    @property
+    def time(self) -> float:
+        """Simulated time (s)."""
+        return float(self.mjdata.time)
+
+    def settle(self, seconds: float) -> None:
+        """Let ``seconds`` of simulated time pass, holding every setpoint."""
+        self._active = None
+        for _ in range(max(0, round(seconds / self.control_period))):
+            self._cycle(lambda: self._command_arm(None, None))
+
+    def run(self, motion: Any, timeout: float = 30.0) -> Any:
+        """Step ``motion`` until it finishes; raise RobotError on a timeout."""
+        end = self.time + timeout
+        while not motion.step():
+            if self.time > end:
+                raise RobotError(f"motion did not finish within {timeout} s")
+        return motion
+
+    def solve_ik(self, pose: Pose, seed: Sequence[float] | None = None) -> tuple[float, ...]:
+        """Joint vector for ``pose`` (nearest to ``seed``, default the current setpoint)."""
+        position, quat = self._check_pose(pose)
+        seed_q = self._q_ref if seed is None else np.asarray(seed, float)
+        return tuple(float(v) for v in self._solve(position, quat, seed_q))
+
+    def forward_kinematics(self, joints: Sequence[float]) -> Pose:
+        pos, quat = self.kinematics.fk(np.asarray(joints, float))
+        return make_pose(pos, quat)
+
+    def brick_names(self) -> list[str]:
+        return list(self.bricks)
+
+    def brick_pose(self, name: str) -> Pose:
+        """True pose of a brick (ground truth, not for skills)."""
+        adr = self._brick_qadr(name)
+        return make_pose(self.mjdata.qpos[adr:adr + 3], self.mjdata.qpos[adr + 3:adr + 7])
+
+    def set_brick_pose(self, name: str, pose: Pose) -> None:
+        """Teleport a brick (setting up a scene, never during a grasp); wakes it."""
+        adr = self._brick_qadr(name)
+        position, quat = split(pose)
+        self.mjdata.qpos[adr:adr + 3] = position
+        self.mjdata.qpos[adr + 3:adr + 7] = quat
+        dof = self.model.jnt_dofadr[self.model.joint(name).id]
+        self.mjdata.qvel[dof:dof + 6] = 0.0
+        mujoco.mj_forward(self.model, self.mjdata)
+
+    def scatter_bricks(self, names: Sequence[str], seed: int,
+                       region: dict[str, list[float]] | None = None,
+                       min_distance: float | None = None) -> dict[str, Pose]:
+        """Put ``names`` at seeded random resting poses on the table; returns them."""
+        types = [self.bricks[n].brick_type for n in names]
+        poses = layout_mod.scatter_poses(self.data, types, seed, region, min_distance)
+        for name, pose in zip(names, poses):
+            self.set_brick_pose(name, pose)
+        return dict(zip(names, poses))
+
+    def locations(self) -> dict[str, layout_mod.Location]:
+        return layout_mod.locations(self.data)
+
+    def product_targets(self, product: str) -> list[layout_mod.ProductBrick]:
+        return layout_mod.product_targets(self.data, product)
+
+    # -- controller internals (used by the motions) -------------------------------
+    def _activate(self, motion: _CellMotion) -> None:
+        self._active = motion
+
+    def _cycle(self, substep: Callable[[], None]) -> None:
+        for _ in range(self.substeps):
+            substep()
+            mujoco.mj_step(self.model, self.mjdata)
+
+    def _command_arm(self, q: np.ndarray | None, qdot: np.ndarray | None) -> None:
+        """Servo setpoints; None keeps the position setpoint / zeroes the velocity one."""
+        if q is not None:
+            self._q_ref = np.asarray(q, float).copy()
+        self.mjdata.ctrl[self._act_pos] = self._q_ref
+        self.mjdata.ctrl[self._act_vel] = 0.0 if qdot is None else qdot
+
+    def _command_gripper(self, width: float) -> None:
+        self._width_ref = float(width)
+        self.mjdata.ctrl[self._act_grip] = self._width_ref
+
+    def _set_grip_force(self, force: float) -> None:
+        self.model.actuator_forcerange[self._act_grip] = (-force, force)
+
+    def _arm_q(self) -> np.ndarray:
+        return self.mjdata.qpos[self._qadr].copy()
+
+    def _arm_still(self) -> bool:
+        return bool(np.max(np.abs(self.mjdata.qvel[self._dadr])) <= self.settle_speed)
+
+    def _finger_speed(self) -> float:
+        return float(max(abs(self.mjdata.qvel[v]) for v in self._finger_v))
+
+    def _pad_forces(self) -> dict[int, list[float]]:
+        """Per touched body: total normal force from the left and the right pad."""
+        d, m = self.mjdata, self.model
+        out: dict[int, list[float]] = {}
+        wrench = np.zeros(6)
+        for i in range(d.ncon):
+            c = d.contact[i]
+            for side, pad in enumerate(self._pads):
+                if pad in (c.geom1, c.geom2):
+                    other = c.geom2 if c.geom1 == pad else c.geom1
+                    body = int(m.geom_bodyid[other])
+                    if body in self._gripper_bodies or body == 0:
+                        continue
+                    mujoco.mj_contactForce(m, d, i, wrench)
+                    out.setdefault(body, [0.0, 0.0])[side] += abs(float(wrench[0]))
+        return out
+
+    def _brick_qadr(self, name: str) -> int:
+        if name not in self.bricks:
+            raise KeyError(f"unknown brick {name!r}")
+        return int(self.model.jnt_qposadr[self.model.joint(name).id])
+
+    # -- validation and IK -------------------------------------------------------
+    def _check_joints(self, target: Sequence[float]) -> np.ndarray:
+        try:
+            q = np.asarray(target, dtype=float)
+        except (TypeError, ValueError) as e:
+            raise RobotError(f"joint target must be {len(self._qadr)} numbers, got {target!r}") from e
+        if q.shape != self._qadr.shape or not np.all(np.isfinite(q)):
+            raise RobotError(f"joint target must be {len(self._qadr)} finite numbers, got {target!r}")
+        if not self.kinematics.within_limits(q):
+            bad = [
+                f"{name} {math.degrees(v):.1f} deg not in [{math.degrees(lo):.0f}, {math.degrees(hi):.0f}]"
+                for name, v, (lo, hi) in zip(self.info.joint_names, q, self.info.joint_limits)
+                if not lo <= v <= hi
+            ]
+            raise RobotError("joint target outside the limits: " + "; ".join(bad))
+        return q
+
+    def _check_pose(self, pose: Pose) -> tuple[np.ndarray, np.ndarray]:
+        try:
+            return split(pose)
+        except (TypeError, ValueError) as e:
+            raise RobotError(f"invalid pose: {e}") from e
+
+    def _check_tcp_speed(self, velocity: float) -> None:
+        limit = self.info.max_tcp_speed
+        if not (isinstance(velocity, (int, float)) and 0.0 < velocity <= limit):
+            raise RobotError(f"TCP speed must be in (0, {limit}] m/s, got {velocity!r}")
+
+    def _solve(self, position: np.ndarray, quat: np.ndarray, seed: np.ndarray) -> np.ndarray:
+        """IK nearest to ``seed``: try the seed first, then a few standard postures."""
+        first = self.kinematics.solve(position, quat, seed)
+        if first.converged:
+            return first.q
+        heading = math.atan2(position[1], position[0])
+        candidates = []
+        for j3 in (0.0, -0.8, 0.6):
+            for j5 in (math.pi / 2, -math.pi / 2, 0.5):
+                for j4, j6 in ((0.0, 0.0), (math.pi, 0.0), (0.0, math.pi)):
+                    guess = np.array([heading, 0.3, j3, j4, j5, j6])
+                    result = self.kinematics.solve(position, quat, guess)
+                    if result.converged:
+                        candidates.append(result.q)
+            if candidates:
+                break
+        if not candidates:
+            raise RobotError(self._unreachable_message(position, first, ""))
+        return min(candidates, key=lambda q: float(np.sum((q - seed) ** 2)))
+
+    def _unreachable_message(self, position: np.ndarray, result: Any, where: str) -> str:
+        arm = self.data.cell["arm"]
+        shoulder = np.array([*arm["base"], self.data.table_top + arm["base_height"]])
+        distance = float(np.linalg.norm(position - shoulder))
+        reach = arm["a1"] + arm["a2"] + arm["d4"] + arm["d6"] + self.data.cell["gripper"]["tcp_offset"]
+        why = f"{distance:.3f} m from the shoulder, reach {reach:.3f} m" if distance > reach else \
+            f"no solution within the joint limits (residual {result.position_error * 1e3:.2f} mm, " \
+            f"{math.degrees(result.rotation_error):.2f} deg)"
+        place = f" {where}" if where else ""
+        return f"pose {tuple(np.round(position, 4))} unreachable{place}: {why}"
+
+    def _tcp_path_length_rate(self, path: JointPath) -> float:
+        """Largest |dp/ds| of the TCP along a joint-space line (sampled)."""
+        points = [self.kinematics.fk(path.eval(s)[0])[0] for s in np.linspace(0.0, 1.0, 33)]
+        steps = np.linalg.norm(np.diff(np.array(points), axis=0), axis=1)
+        return float(np.max(steps) * 32 * 1.05)
+
+
+def create(config: dict[str, Any]) -> MujocoCell:
+    """Robot factory registered as ``mujoco_cell``."""
+    return MujocoCell(config)

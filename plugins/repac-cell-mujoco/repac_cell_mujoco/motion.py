@@ -1,0 +1,203 @@
+"""Motions the caller steps one control cycle at a time.
+
+Time in the cell advances only when somebody steps it: a motion's ``step`` or
+``decelerate``, or :meth:`MujocoCell.settle`. Between calls the world is frozen,
+and the controller keeps its last setpoints, so an arm that nobody steps holds its
+position and a closed gripper keeps squeezing whenever time does advance.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .errors import RobotError
+from .trajectory import Brake, JointPath, SampledPath, Trapezoid
+
+if TYPE_CHECKING:
+    from .cell import MujocoCell
+
+
+class _CellMotion:
+    """Shared bookkeeping: the owning cell, supersession and the error field."""
+
+    def __init__(self, cell: MujocoCell) -> None:
+        self._cell = cell
+        self._error: str | None = None
+        self._done = False
+        cell._activate(self)
+
+    @property
+    def error(self) -> str | None:
+        """Why the motion failed, or None."""
+        return self._error
+
+    @property
+    def done(self) -> bool:
+        return self._done
+
+    def _check_active(self) -> None:
+        if self._cell._active is not self:
+            raise RobotError("this motion was superseded by a newer one; plan it again")
+
+
+class ArmMotion(_CellMotion):
+    """The arm following ``path`` under a trapezoidal time scaling of s.
+
+    ``step`` runs the profile from the current s to 1, then waits for the joints
+    to settle on the target. ``decelerate`` replaces the profile by a braking ramp
+    on the same path; the next ``step`` plans a fresh profile from where it
+    stopped, so the motion continues to the same target.
+    """
+
+    def __init__(self, cell: MujocoCell, path: JointPath | SampledPath, sdot_max: float, sddot_max: float) -> None:
+        super().__init__(cell)
+        self.path = path
+        self.sdot_max, self.sddot_max = sdot_max, sddot_max
+        self._s, self._sdot = 0.0, 0.0
+        self._profile: Trapezoid | Brake | None = None
+        self._clock = 0.0
+        self._settle_time = 0.0
+
+    @property
+    def target(self) -> np.ndarray:
+        return self.path.q1
+
+    @property
+    def progress(self) -> float:
+        """Path parameter s in [0, 1] of the current setpoint."""
+        return self._s
+
+    def step(self) -> bool:
+        """Advance one control cycle towards the target; True once settled there."""
+        if self._done:
+            return True
+        self._check_active()
+        if not isinstance(self._profile, Trapezoid):
+            self._profile = Trapezoid(self._s, self.sdot_max, self.sddot_max)
+            self._clock = 0.0
+        if self._s < 1.0:
+            self._follow()
+        else:
+            self._cell._cycle(lambda: self._cell._command_arm(self.path.q1, None))
+            self._settle_time += self._cell.control_period
+        if self._s >= 1.0 and self._settled():
+            self._done = True
+        return self._done
+
+    def decelerate(self) -> bool:
+        """Brake along the path for one control cycle; True once the arm is still."""
+        if self._done:
+            return True
+        self._check_active()
+        if isinstance(self._profile, Trapezoid) and self._sdot > 0.0:
+            self._profile = Brake(self._s, self._sdot, self.sddot_max)
+            self._clock = 0.0
+        if self._sdot > 0.0:
+            self._follow()
+        else:
+            self._cell._cycle(lambda: self._cell._command_arm(self.path.eval(self._s)[0], None))
+        return self._sdot <= 0.0 and self._cell._arm_still()
+
+    def _follow(self) -> None:
+        profile = self._profile
+        assert profile is not None
+        dt = self._cell.timestep
+
+        def substep() -> None:
+            self._clock += dt
+            self._s, self._sdot = profile.at(self._clock)
+            if self._clock >= profile.duration:
+                self._sdot = 0.0
+            q, dq = self.path.eval(self._s)
+            self._cell._command_arm(q, dq * self._sdot)
+
+        self._cell._cycle(substep)
+
+    def _settled(self) -> bool:
+        cell = self._cell
+        error = np.max(np.abs(cell._arm_q() - self.path.q1))
+        if error <= cell.settle_tolerance and cell._arm_still():
+            return True
+        if self._settle_time >= cell.settle_timeout:
+            self._error = f"the arm did not settle on the target: {error:.2e} rad off after {self._settle_time:.2f} s"
+            return True
+        return False
+
+
+class GripMotion(_CellMotion):
+    """Fingers ramping towards a width at a slow, fixed speed, force-limited.
+
+    Finished when the fingers reach the width, or close on an object with the
+    requested force, or stall. Closing towards (almost) zero width means "grasp":
+    ending without an object between the pads is reported as a missed grasp.
+    """
+
+    def __init__(self, cell: MujocoCell, width: float, force: float) -> None:
+        super().__init__(cell)
+        self.width, self.force = width, force
+        start = cell._width_ref
+        self._closing = width < start
+        self._rate = 2 * (cell.gripper_close_speed if self._closing else cell.gripper_open_speed)
+        self._braking = False
+        self._stall_time = 0.0
+        self._elapsed = 0.0
+        self._timeout = abs(width - start) / self._rate + 1.0
+
+    def step(self) -> bool:
+        """Advance one control cycle; True once the grip is complete."""
+        if self._done:
+            return True
+        self._check_active()
+        self._braking = False
+        cell = self._cell
+        cell._set_grip_force(self.force)
+        target = self.width
+
+        def substep() -> None:
+            ref = cell._width_ref
+            delta = np.clip(target - ref, -self._rate * cell.timestep, self._rate * cell.timestep)
+            cell._command_gripper(ref + float(delta))
+            cell._command_arm(None, None)
+
+        cell._cycle(substep)
+        self._elapsed += cell.control_period
+        self._check_finished()
+        return self._done
+
+    def decelerate(self) -> bool:
+        """Stop moving the fingers (an object in them stays squeezed); True once still."""
+        if self._done:
+            return True
+        self._check_active()
+        cell = self._cell
+        if not self._braking and not cell.gripper_state().holding:
+            cell._command_gripper(cell.gripper_width())
+        self._braking = True
+        cell._cycle(lambda: cell._command_arm(None, None))
+        return cell._finger_speed() < 1e-3
+
+    def _check_finished(self) -> None:
+        cell = self._cell
+        state = cell.gripper_state()
+        width = state.width
+        speed = cell._finger_speed()
+        self._stall_time = self._stall_time + cell.control_period if speed < 1e-3 else 0.0
+        if self._closing and state.holding and state.force >= 0.9 * self.force and speed < 5e-3:
+            # Squeeze at the full force from here on, whatever the object's width.
+            cell._command_gripper(width - 2.0 * self.force / cell.gripper_kp)
+            self._finish(None)
+        elif abs(width - self.width) < 5e-4 and cell._width_ref == self.width:
+            if self._closing and self.width <= 1e-3 and not state.holding:
+                self._finish(f"missed grasp: the fingers closed to {width * 1e3:.1f} mm without an object")
+            else:
+                self._finish(None)
+        elif self._stall_time > 0.25 and cell._width_ref == self.width and not state.holding:
+            self._finish(f"gripper stalled at {width * 1e3:.1f} mm instead of {self.width * 1e3:.1f} mm")
+        elif self._elapsed > self._timeout:
+            self._finish(f"gripper did not finish within {self._timeout:.1f} s (width {width * 1e3:.1f} mm)")
+
+    def _finish(self, error: str | None) -> None:
+        self._error = error
+        self._done = True

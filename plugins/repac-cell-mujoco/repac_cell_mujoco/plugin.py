@@ -1,0 +1,24 @@
+"""repac hook implementations of the cell plugin (entry point ``cell_mujoco``).
+
+MuJoCo is imported only when a cell is built, so loading the plugin stays cheap.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable
+
+from repac_core import hookimpl
+
+ROBOT_NAME = "mujoco_cell"
+
+
+def _factory(config: dict[str, Any]) -> Any:
+    from .cell import MujocoCell
+
+    return MujocoCell(config)
+
+
+@hookimpl
+def repac_register_robots(register: Callable[[str, Callable[[dict[str, Any]], Any]], None]) -> None:
+    """Register the simulated LEGO cell as the robot ``mujoco_cell``."""
+    register(ROBOT_NAME, _factory)

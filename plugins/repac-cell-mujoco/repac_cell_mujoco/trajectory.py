@@ -1,0 +1,155 @@
+"""Joint paths q(s), s in [0, 1], and time scalings s(t) within speed/acceleration limits.
+
+Every arm motion is a geometric path plus a scalar time scaling. Braking
+(decelerate) and resuming only change the time scaling, so the arm never leaves
+the path and a resumed motion ends at the very same target.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+class JointPath:
+    """Straight line in joint space from ``q0`` to ``q1``."""
+
+    def __init__(self, q0: np.ndarray, q1: np.ndarray) -> None:
+        self.q0, self.q1 = np.asarray(q0, float), np.asarray(q1, float)
+        self._dq = self.q1 - self.q0
+
+    def eval(self, s: float) -> tuple[np.ndarray, np.ndarray]:
+        """q(s) and dq/ds."""
+        return self.q0 + s * self._dq, self._dq
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per joint max |dq/ds| and max |d2q/ds2| over the path."""
+        return np.abs(self._dq), np.zeros_like(self._dq)
+
+
+class SampledPath:
+    """Cubic Hermite spline (C1) through joint vectors at evenly spaced s."""
+
+    def __init__(self, knots: np.ndarray) -> None:
+        self.knots = np.asarray(knots, float)
+        n = len(self.knots)
+        if n < 2:
+            raise ValueError("a sampled path needs at least two knots")
+        self._n = n - 1
+        h = 1.0 / self._n
+        tangents = np.gradient(self.knots, h, axis=0)
+        self._m = tangents
+        self.q0, self.q1 = self.knots[0], self.knots[-1]
+        self._bounds = self._sample_bounds()
+
+    def eval(self, s: float) -> tuple[np.ndarray, np.ndarray]:
+        x = min(max(s, 0.0), 1.0) * self._n
+        i = min(int(x), self._n - 1)
+        return self._hermite(i, x - i)[:2]
+
+    def _hermite(self, i: int, u: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        h = 1.0 / self._n
+        p0, p1 = self.knots[i], self.knots[i + 1]
+        m0, m1 = self._m[i] * h, self._m[i + 1] * h
+        u2, u3 = u * u, u * u * u
+        q = (2 * u3 - 3 * u2 + 1) * p0 + (u3 - 2 * u2 + u) * m0 + (-2 * u3 + 3 * u2) * p1 + (u3 - u2) * m1
+        dq = ((6 * u2 - 6 * u) * p0 + (3 * u2 - 4 * u + 1) * m0 + (-6 * u2 + 6 * u) * p1 + (3 * u2 - 2 * u) * m1) / h
+        ddq = ((12 * u - 6) * p0 + (6 * u - 4) * m0 + (-12 * u + 6) * p1 + (6 * u - 2) * m1) / (h * h)
+        return q, dq, ddq
+
+    def _sample_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        d1 = np.zeros(self.knots.shape[1])
+        d2 = np.zeros_like(d1)
+        for i in range(self._n):
+            for u in (0.0, 0.25, 0.5, 0.75, 1.0):
+                _, dq, ddq = self._hermite(i, u)
+                d1 = np.maximum(d1, np.abs(dq))
+                d2 = np.maximum(d2, np.abs(ddq))
+        return d1, d2
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        return self._bounds
+
+
+def scaling_limits(
+    path: JointPath | SampledPath,
+    speed: np.ndarray,
+    accel: np.ndarray,
+    sdot_cap: float = math.inf,
+) -> tuple[float, float]:
+    """Largest ds/dt and d2s/dt2 that keep every joint within ``speed`` and ``accel``.
+
+    Joint acceleration is q' s'' + q'' s'^2; when the path is curved (q'' != 0)
+    half of each joint's budget goes to each term.
+    """
+    d1, d2 = path.bounds()
+    curved = bool(np.any(d2 > 1e-12))
+    share = 0.5 if curved else 1.0
+    with np.errstate(divide="ignore"):
+        sdot = float(np.min(np.where(d1 > 1e-12, speed / d1, math.inf)))
+        sddot = float(np.min(np.where(d1 > 1e-12, share * accel / d1, math.inf)))
+        if curved:
+            sdot = min(sdot, float(np.min(np.where(d2 > 1e-12, np.sqrt(share * accel / d2), math.inf))))
+    sdot = min(sdot, sdot_cap)
+    if not math.isfinite(sdot):  # zero-length path
+        sdot = sddot = 1.0
+    return sdot, min(sddot, 1e6)
+
+
+@dataclass(frozen=True)
+class Trapezoid:
+    """From ``s0`` at rest to s = 1 at rest: accelerate, cruise, brake."""
+
+    s0: float
+    vmax: float
+    amax: float
+
+    @property
+    def _shape(self) -> tuple[float, float, float]:
+        d = max(0.0, 1.0 - self.s0)
+        t_acc = self.vmax / self.amax
+        if self.amax * t_acc * t_acc > d:  # never reaches vmax: triangle
+            t_acc = math.sqrt(d / self.amax)
+        vpeak = self.amax * t_acc
+        t_flat = (d - self.amax * t_acc * t_acc) / vpeak if vpeak > 0 else 0.0
+        return t_acc, max(0.0, t_flat), vpeak
+
+    @property
+    def duration(self) -> float:
+        t_acc, t_flat, _ = self._shape
+        return 2 * t_acc + t_flat
+
+    def at(self, t: float) -> tuple[float, float]:
+        """s and ds/dt at time ``t`` after the start."""
+        t_acc, t_flat, vpeak = self._shape
+        a = self.amax
+        if t <= 0.0:
+            return self.s0, 0.0
+        if t < t_acc:
+            return self.s0 + 0.5 * a * t * t, a * t
+        s_acc = 0.5 * a * t_acc * t_acc
+        if t < t_acc + t_flat:
+            return self.s0 + s_acc + vpeak * (t - t_acc), vpeak
+        tb = t - t_acc - t_flat
+        if tb < t_acc:
+            return self.s0 + s_acc + vpeak * t_flat + vpeak * tb - 0.5 * a * tb * tb, vpeak - a * tb
+        return 1.0, 0.0
+
+
+@dataclass(frozen=True)
+class Brake:
+    """From ``s0`` moving at ``v0`` to rest with deceleration ``amax``."""
+
+    s0: float
+    v0: float
+    amax: float
+
+    @property
+    def duration(self) -> float:
+        return self.v0 / self.amax
+
+    def at(self, t: float) -> tuple[float, float]:
+        t = min(max(t, 0.0), self.duration)
+        return min(1.0, self.s0 + self.v0 * t - 0.5 * self.amax * t * t), self.v0 - self.amax * t
