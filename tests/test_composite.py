@@ -1,0 +1,239 @@
+"""Composite skills: state machines, scripts, both, and a plugin's own flow style."""
+
+from __future__ import annotations
+
+import threading
+from typing import Any, Mapping
+
+import pytest
+from support import Blocker, Counter, manager_with
+
+from repac_core import (Arg, Call, CompositeSkill, Flow, FlowRun, Param, Result, Script, SkillDescription,
+                        SkillFailed, State, StateMachine)
+from repac_core.composite import ChildCall
+
+
+class CountTwice(CompositeSkill):
+    """The same primitive used twice, its ``n`` fed from two differently named parameters."""
+
+    description = SkillDescription(
+        "count_twice", "count to first, then to second",
+        parameters=(Param("first", "int"), Param("second", "int")),
+        results=(Param("total", "int"), Param("echo", "str")))
+    flow = StateMachine(
+        initial="one",
+        states={
+            "one": Call("counter", {"n": Arg("first"), "label": "from one"}, then="two"),
+            "two": Call("counter", {"n": Arg("second"), "label": Result("one", "label")}),
+        },
+        results={"total": Result("two", "count"), "echo": Result("two", "label")})
+
+
+class Failing(Counter):
+    description = SkillDescription("failing", "always fails in EXECUTE")
+
+    def on_execute(self):
+        raise RuntimeError("gripper jammed")
+
+
+class Recovering(CompositeSkill):
+    description = SkillDescription("recovering", "try, and recover on failure",
+                                   results=(Param("count", "int"),))
+    flow = StateMachine("try", {
+        "try": Call("failing", then={"succeeded": "DONE", "failed": "recover"}),
+        "recover": Call("counter", {"n": 2}),
+    }, results={"count": Result("recover", "count")})
+
+
+class Unforgiving(CompositeSkill):
+    description = SkillDescription("unforgiving", "a failure that nobody handles")
+    flow = StateMachine("try", {"try": Call("failing")})
+
+
+class Scripted(CompositeSkill):
+    description = SkillDescription("scripted", "count by script", parameters=(Param("n", "int"),),
+                                   results=(Param("total", "int"), Param("caught", "str")))
+
+    def script(self):
+        total = sum(self.call("counter", n=self.parameters["n"])["count"] for _ in range(3))
+        try:
+            self.call("failing")
+        except SkillFailed as failure:
+            caught = failure.error
+        return {"total": total, "caught": caught}
+
+
+def _double(skill) -> Mapping[str, Any]:
+    result = skill.call("counter", n=skill.parameters["n"])
+    return {"n": result["count"] * 2}
+
+
+class Mixed(CompositeSkill):
+    description = SkillDescription("mixed", "a script state inside a state machine",
+                                   parameters=(Param("n", "int"),), results=(Param("count", "int"),))
+    flow = StateMachine("double", {
+        "double": Script(_double, then="count"),
+        "count": Call("counter", {"n": Result("double", "n")}),
+    }, results={"count": Result("count", "count")})
+
+
+class HoldsBlocker(CompositeSkill):
+    description = SkillDescription("holds_blocker", "runs the blocker", results=(Param("cycles", "int"),))
+    flow = StateMachine("block", {"block": Call("blocker")}, results={"cycles": Result("block", "cycles")})
+
+
+class ScriptsBlocker(CompositeSkill):
+    description = SkillDescription("scripts_blocker", "runs the blocker from a script")
+
+    def script(self):
+        self.call("blocker")
+
+
+ALL = (Counter, Failing, Blocker, CountTwice, Recovering, Unforgiving, Scripted, Mixed, HoldsBlocker,
+       ScriptsBlocker)
+
+
+@pytest.fixture(scope="module")
+def manager():
+    manager = manager_with(*ALL)
+    assert manager.report.ok, manager.report.format()
+    return manager
+
+
+def test_state_machine_remaps_parameters_and_forwards_results(manager):
+    assert manager.create("count_twice").run(first=2, second=5) == {"total": 5, "echo": "from one"}
+
+
+def test_transitions_follow_the_childs_outcome(manager):
+    assert manager.create("recovering").run() == {"count": 2}
+
+
+def test_an_unhandled_child_failure_aborts_the_composite_naming_state_and_error(manager):
+    skill = manager.create("unforgiving")
+    with pytest.raises(SkillFailed) as caught:
+        skill.run()
+    assert skill.state is State.ABORTED
+    assert "unforgiving.try" in skill.error and "gripper jammed" in skill.error
+    assert "gripper jammed" in str(caught.value)
+
+
+def test_scripts_call_subordinate_skills_and_see_their_failures(manager):
+    assert manager.create("scripted").run(n=4) == {"total": 12, "caught": "RuntimeError: gripper jammed"}
+
+
+def test_a_state_machine_state_may_be_a_script(manager):
+    assert manager.create("mixed").run(n=3) == {"count": 6}
+
+
+def _running(skill, child_name: str):
+    Blocker.release.clear()
+    skill.start()
+    driver = threading.Thread(target=skill.spin, daemon=True)
+    driver.start()
+    while True:
+        child = skill._child()
+        if child is not None and child.name == child_name and child.state is State.EXECUTE:
+            return driver, child
+
+
+@pytest.mark.parametrize("name", ["holds_blocker", "scripts_blocker"])
+def test_hold_and_unhold_of_a_composite_reach_the_running_child(manager, name):
+    skill = manager.create(name)
+    driver, child = _running(skill, "blocker")
+    skill.hold()
+    while skill.state is not State.HELD:
+        pass
+    assert child.state is State.HELD
+    skill.unhold()
+    while child.state is not State.EXECUTE:
+        pass
+    Blocker.release.set()
+    driver.join(5)
+    assert skill.state is State.COMPLETE
+
+
+@pytest.mark.parametrize("name", ["holds_blocker", "scripts_blocker"])
+@pytest.mark.parametrize("command, final", [("stop", State.STOPPED), ("abort", State.ABORTED)])
+def test_stop_and_abort_of_a_composite_reach_the_running_child(manager, name, command, final):
+    skill = manager.create(name)
+    driver, child = _running(skill, "blocker")
+    getattr(skill, command)()
+    driver.join(5)
+    assert skill.state is final and child.state is final
+    Blocker.release.set()
+
+
+# -- a further composition style from a plugin -------------------------------------
+class Sequence(Flow):
+    """Runs the named skills one after another (a stand-in for behaviour trees)."""
+
+    style = "sequence"
+
+    def __init__(self, skills: list[str]) -> None:
+        self.skills = skills
+
+    @classmethod
+    def from_spec(cls, spec):
+        return cls(list(spec["skills"]))
+
+    def children(self):
+        return set(self.skills)
+
+    def begin(self, skill):
+        return _SequenceRun(self.skills, skill)
+
+
+class _SequenceRun(FlowRun):
+    def __init__(self, names, skill):
+        self.names, self.skill, self.call, self.done = list(names), skill, None, []
+
+    @property
+    def child(self):
+        return self.call.skill if self.call else None
+
+    def cycle(self):
+        if self.call is None:
+            if not self.names:
+                return True
+            self.call = ChildCall(self.skill, self.names.pop(0), {})
+        if self.call.cycle():
+            self.done.append(self.call.results["count"])
+            self.call = None
+        return False
+
+    @property
+    def results(self):
+        return {"counts": self.done}
+
+
+class Sequenced(CompositeSkill):
+    description = SkillDescription("sequenced", "two counters in a sequence", results=(Param("counts", "list"),))
+    flow = {"style": "sequence", "skills": ["counter", "counter"]}
+
+
+def test_a_plugin_adds_a_composition_style_through_a_hook():
+    manager = manager_with(Counter, Sequenced, repac_register_flow_styles=lambda register: register(Sequence))
+    assert manager.report.ok, manager.report.format()
+    assert "sequence" in manager.flow_styles
+    assert manager.create("sequenced").run() == {"counts": [3, 3]}
+
+
+def test_composites_are_checked_when_they_register():
+    class BadTarget(CompositeSkill):
+        description = SkillDescription("bad_target", "goes nowhere")
+        flow = StateMachine("a", {"a": Call("counter", then="nowhere")})
+
+    class NeedsMissing(CompositeSkill):
+        description = SkillDescription("needs_missing", "calls a skill that is not installed")
+        flow = StateMachine("a", {"a": Call("teleport")})
+
+    class UnknownStyle(CompositeSkill):
+        description = SkillDescription("unknown_style", "uses a style nobody registered")
+        flow = {"style": "behaviour_tree"}
+
+    manager = manager_with(Counter, BadTarget, NeedsMissing, UnknownStyle)
+    reasons = {r.name: r.reason for r in manager.report.failures}
+    assert "transition to unknown state 'nowhere'" in reasons["bad_target"]
+    assert "needs skill(s) not installed: teleport" in reasons["needs_missing"]
+    assert "unknown flow style 'behaviour_tree'" in reasons["unknown_style"]
+    assert set(manager.skills) == {"counter"}
