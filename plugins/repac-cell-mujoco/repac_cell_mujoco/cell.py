@@ -220,8 +220,13 @@ class MujocoCell:
         return float(self.mjdata.time)
 
     def settle(self, seconds: float) -> None:
-        """Let ``seconds`` of simulated time pass, holding every setpoint."""
-        self._active = None
+        """Let ``seconds`` of simulated time pass, holding every setpoint.
+
+        A motion interrupted this way (not braked first) restarts from rest on its
+        path when it is stepped again.
+        """
+        if self._active is not None:
+            self._active._interrupt()
         for _ in range(max(0, round(seconds / self.control_period))):
             self._cycle(lambda: self._command_arm(None, None))
 
@@ -305,6 +310,10 @@ class MujocoCell:
 
     def _arm_still(self) -> bool:
         return bool(np.max(np.abs(self.mjdata.qvel[self._dadr])) <= self.settle_speed)
+
+    def _arm_settled_on_setpoint(self) -> bool:
+        error = np.max(np.abs(self._arm_q() - self._q_ref))
+        return bool(error <= self.settle_tolerance) and self._arm_still()
 
     def _finger_speed(self) -> float:
         return float(max(abs(self.mjdata.qvel[v]) for v in self._finger_v))

@@ -37,6 +37,9 @@ class _CellMotion:
     def done(self) -> bool:
         return self._done
 
+    def _interrupt(self) -> None:
+        """Time passed without this motion being stepped (see ``MujocoCell.settle``)."""
+
     def _check_active(self) -> None:
         if self._cell._active is not self:
             raise RobotError("this motion was superseded by a newer one; plan it again")
@@ -98,7 +101,12 @@ class ArmMotion(_CellMotion):
             self._follow()
         else:
             self._cell._cycle(lambda: self._cell._command_arm(self.path.eval(self._s)[0], None))
-        return self._sdot <= 0.0 and self._cell._arm_still()
+        return self._sdot <= 0.0 and self._cell._arm_settled_on_setpoint()
+
+    def _interrupt(self) -> None:
+        # The servos stopped the arm on the last setpoint: resume from rest there.
+        self._sdot = 0.0
+        self._profile = None
 
     def _follow(self) -> None:
         profile = self._profile
@@ -118,7 +126,7 @@ class ArmMotion(_CellMotion):
     def _settled(self) -> bool:
         cell = self._cell
         error = np.max(np.abs(cell._arm_q() - self.path.q1))
-        if error <= cell.settle_tolerance and cell._arm_still():
+        if cell._arm_settled_on_setpoint():
             return True
         if self._settle_time >= cell.settle_timeout:
             self._error = f"the arm did not settle on the target: {error:.2e} rad off after {self._settle_time:.2f} s"

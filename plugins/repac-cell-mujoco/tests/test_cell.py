@@ -1,0 +1,188 @@
+"""The simulated cell on real MuJoCo physics: building, kinematics, motions, grasping."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from helpers import pick, place, placement_error, run_ok
+from repac_core.robot import Motion, Robot
+
+from repac_cell_mujoco import MujocoCell, RobotError
+from repac_cell_mujoco.grasp import above
+from repac_cell_mujoco.plugin import repac_register_robots
+
+
+def test_cell_builds_and_bricks_rest(cell: MujocoCell) -> None:
+    assert isinstance(cell, Robot)
+    assert cell.info.joint_names == ("j1", "j2", "j3", "j4", "j5", "j6")
+    assert len(cell.brick_names()) == 10
+    before = {n: cell.brick_pose(n) for n in cell.brick_names()}
+    cell.settle(0.5)
+    for name, pose in before.items():
+        assert np.allclose(cell.brick_pose(name)[:3], pose[:3], atol=5e-5), name
+
+
+def test_plugin_registers_the_cell_factory() -> None:
+    registered = {}
+    repac_register_robots(lambda name, factory: registered.setdefault(name, factory))
+    from conftest import DATA_DIR
+
+    robot = registered["mujoco_cell"]({"data_dir": str(DATA_DIR), "name": "cell1"})
+    assert robot.info.name == "cell1"
+
+
+def test_ik_round_trip(cell: MujocoCell) -> None:
+    rng = np.random.default_rng(0)
+    lower, upper = np.array(cell.info.joint_limits).T
+    for _ in range(20):
+        q = rng.uniform(0.7 * lower, 0.7 * upper)
+        pose = cell.forward_kinematics(q)
+        seed = q + rng.normal(0.0, 0.1, 6)
+        solution = cell.solve_ik(pose, seed)
+        back = cell.forward_kinematics(solution)
+        assert np.allclose(back[:3], pose[:3], atol=1e-6)
+        assert math.degrees(_angle(back, pose)) < 1e-3
+
+
+def _angle(a, b) -> float:
+    from repac_cell_mujoco.poses import angle_between
+
+    return angle_between(a[3:], b[3:])
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda c: c.move_joints([0, math.radians(120), 0, 0, 1.5, 0], 0.5),  # j2 above +110 deg
+        lambda c: c.move_joints([0, 0, 0, 0, 1.5], 0.5),  # five joints
+        lambda c: c.move_joints(c.home, 1.5),  # faster than the limits
+        lambda c: c.move_to_pose((1.5, 0.0, 1.0, 0, 1, 0, 0), 0.2),  # out of reach
+        lambda c: c.move_to_pose(c.tcp_pose(), 5.0),  # above the TCP speed limit
+        lambda c: c.move_linear((1.5, 0.0, 1.0, 0, 1, 0, 0), 0.2),
+        lambda c: c.move_linear((0.4, 0.0, 0.9), 0.2),  # not a pose
+        lambda c: c.grip(0.2, 20.0),  # wider than the stroke
+        lambda c: c.grip(0.0, 500.0),  # more force than allowed
+    ],
+)
+def test_bad_requests_raise_before_moving(cell: MujocoCell, call) -> None:
+    q, t = cell.joint_positions(), cell.time
+    with pytest.raises(RobotError):
+        call(cell)
+    assert cell.joint_positions() == q and cell.time == t
+
+
+def test_pose_outside_joint_limits_is_refused(cell: MujocoCell) -> None:
+    # Within reach, but the tool would point up from below the shoulder: needs j5
+    # beyond +-115 deg or j2 below -90.
+    with pytest.raises(RobotError, match="unreachable"):
+        cell.move_to_pose((0.05, 0.0, 0.78, 1, 0, 0, 0), 0.2)
+
+
+def test_joint_motion_respects_speed_and_acceleration_limits(cell: MujocoCell) -> None:
+    target = np.radians([60, 30, -40, 90, 45, -120])
+    motion = cell.move_joints(target, 1.0)
+    assert isinstance(motion, Motion)
+    refs = []
+    while not motion.step():
+        refs.append(cell.mjdata.ctrl[cell._act_pos].copy())
+    refs = np.array(refs)
+    dt = cell.control_period
+    vel = np.diff(refs, axis=0) / dt
+    acc = np.diff(vel, axis=0) / dt
+    assert np.all(np.max(np.abs(vel), axis=0) <= cell.speed_limits * 1.001)
+    assert np.all(np.max(np.abs(acc), axis=0) <= cell.accel_limits * 1.01)
+    assert np.max(np.abs(np.array(cell.joint_positions()) - target)) < 1e-4
+
+
+def test_linear_motion_is_straight(cell: MujocoCell) -> None:
+    start = np.array(cell.tcp_pose()[:3])
+    goal = (*(start + [0.1, -0.15, -0.2]), *cell.tcp_pose()[3:])
+    motion = cell.move_linear(goal, 0.5)
+    worst, positions = 0.0, []
+    while not motion.step():
+        p = np.array(cell.tcp_pose()[:3])
+        positions.append(p)
+        d = p - start
+        axis = (np.array(goal[:3]) - start) / np.linalg.norm(np.array(goal[:3]) - start)
+        worst = max(worst, float(np.linalg.norm(d - axis * (d @ axis))))
+    assert worst < 5e-4
+    speed = np.max(np.linalg.norm(np.diff(positions, axis=0), axis=1)) / cell.control_period
+    assert speed <= 0.5 * 1.05
+    assert np.allclose(cell.tcp_pose()[:3], goal[:3], atol=2e-5)
+
+
+@pytest.mark.parametrize("brick, product, index", [("brick2", "tower", 1), ("brick1", "tower", 0)])
+def test_pick_and_place_within_tolerance(cell: MujocoCell, brick: str, product: str, index: int) -> None:
+    target = cell.product_targets(product)[index].pose
+    if index > 0:  # build on a brick already on the plate: put it there directly
+        cell.set_brick_pose("brick1", cell.product_targets(product)[0].pose)
+    pick(cell, brick)
+    place(cell, brick, target)
+    cell.settle(0.3)
+    error, angle = placement_error(cell, brick, target)
+    assert error < 1.5e-3 and angle < 3.0, (error, angle)
+
+
+def test_hold_mid_motion_then_continue_to_the_same_target(cell: MujocoCell) -> None:
+    start = cell.tcp_pose()
+    goal = (start[0] + 0.05, start[1] - 0.2, start[2] - 0.25, *start[3:])
+    motion = cell.move_linear(goal, 0.8)
+    while motion.progress < 0.4:
+        assert not motion.step()
+    braking = 0
+    while not motion.decelerate():
+        braking += 1
+        assert braking < 200
+    held_q = np.array(cell.joint_positions())
+    held_s = motion.progress
+    assert 0.4 <= held_s < 1.0
+    cell.settle(1.0)  # nobody steps: the arm holds still
+    assert np.max(np.abs(np.array(cell.joint_positions()) - held_q)) < 2 * cell.settle_tolerance
+    run_ok(cell, motion)  # continue the same motion
+    assert np.allclose(cell.tcp_pose()[:3], goal[:3], atol=2e-5)
+
+
+def test_gripper_keeps_the_brick_when_the_motion_is_abandoned(cell: MujocoCell) -> None:
+    grasp = pick(cell, "brick2")
+    before = np.array(cell.brick_pose("brick2")[:3]) - np.array(cell.tcp_pose()[:3])
+    motion = cell.move_to_pose(above(grasp, 0.2), 0.5)
+    for _ in range(40):
+        motion.step()  # abandoned while moving: an abort
+    cell.settle(2.0)
+    assert cell.held_object() == "brick2"
+    assert cell.gripper_state().holding
+    after = np.array(cell.brick_pose("brick2")[:3]) - np.array(cell.tcp_pose()[:3])
+    assert np.linalg.norm(after - before) < 1e-3
+    assert np.max(np.abs(cell.mjdata.qvel[cell._dadr])) < 1e-3
+    with pytest.raises(RobotError, match="superseded"):
+        cell.move_joints(cell.home, 0.5) and motion.step()
+
+
+def test_closing_on_nothing_is_a_missed_grasp(cell: MujocoCell) -> None:
+    motion = cell.run(cell.grip(0.0, 20.0))
+    assert motion.error and "missed grasp" in motion.error
+    assert not cell.gripper_state().holding
+
+
+def test_camera_frame(cell: MujocoCell) -> None:
+    frame = cell.capture("overhead")
+    assert frame.rgb.shape == (240, 320, 3) and frame.rgb.dtype == np.uint8
+    assert frame.depth.shape == (240, 320)
+    fx, fy, cx, cy = frame.intrinsics
+    # Project a free spot of the table top into the image: its depth is the
+    # camera's height above the table.
+    from repac_cell_mujoco.poses import mat_from_quat
+
+    position, rotation = np.array(frame.camera_pose[:3]), mat_from_quat(frame.camera_pose[3:])
+    x, y, z = rotation.T @ (np.array([0.2, -0.2, cell.data.table_top]) - position)
+    u, v = fx * x / z + cx, fy * y / z + cy
+    assert z == pytest.approx(1.0)
+    assert float(frame.depth[round(v), round(u)]) == pytest.approx(1.0, abs=2e-3)
+    # The TCP (gripper pads at home) shows up nearer, where it projects.
+    tcp = np.array(cell.tcp_pose()[:3])
+    x, y, z = rotation.T @ (tcp - position)
+    assert float(frame.depth[round(fy * y / z + cy), round(fx * x / z + cx)]) < z
+    with pytest.raises(RobotError):
+        cell.capture("nope")
