@@ -111,6 +111,7 @@ class SkillsManager:
 
     def _row(self, kind: str, name: str, plugin: PluginInfo, reason: str = "") -> None:
         status = "failed" if reason else "loaded"
+        reason = "; ".join(line.strip() for line in reason.splitlines() if line.strip())
         self.report.rows.append(ReportRow(kind, name, plugin.distribution, plugin.version, status, reason))
 
     def _collect(self, hook: str, kind: str, add: Callable[[PluginInfo, Any, Any], None]) -> None:

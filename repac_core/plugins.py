@@ -42,9 +42,6 @@ class PluginFailure:
     reason: str
 
 
-BUILTIN = PluginInfo("builtin", "repac", "")
-
-
 def make_plugin_manager() -> pluggy.PluginManager:
     """A fresh plugin manager knowing repac's hookspecs (no plugins loaded yet)."""
     manager = pluggy.PluginManager("repac")
@@ -67,7 +64,9 @@ def discover(group: str = ENTRY_POINT_GROUP) -> Iterable[tuple[metadata.EntryPoi
     """Every entry point of ``group`` with the distribution that declares it."""
     disabled = {n.strip() for n in os.environ.get(DISABLE_ENV, "").split(",") if n.strip()}
     seen: set[str] = set()
-    for dist in metadata.distributions():
+    # Sorted by distribution name, so that which of two clashing plugins wins never
+    # depends on the order the file system lists them in.
+    for dist in sorted(metadata.distributions(), key=lambda d: (d.metadata["Name"] or "").lower()):
         dist_name = dist.metadata["Name"] or "?"
         for ep in dist.entry_points:
             if ep.group != group or ep.name in disabled or (dist_name, ep.name) in seen:
@@ -115,10 +114,14 @@ def _load_one(manager: pluggy.PluginManager, ep: metadata.EntryPoint, info: Plug
 
 
 def core_version() -> str:
+    """The installed version of the ``repac`` distribution ("" when run from a bare checkout)."""
     try:
         return metadata.version("repac")
     except metadata.PackageNotFoundError:
         return ""
+
+
+BUILTIN = PluginInfo("builtin", "repac", core_version())
 
 
 def check_core_version(info: PluginInfo) -> str | None:
