@@ -47,7 +47,9 @@ storage:
 
 loose:
   # Bricks lying loose on the table at the start, scattered (seeded) in the region.
-  region: {x: [0.30, 0.40], y: [-0.14, 0.14]}
+  # Tool-down grasps need 0.34 m or more from the base axis (axis 3 reaches its
+  # +50 deg limit closer in) and the fingers must stay clear of the baseplate.
+  region: {x: [0.34, 0.40], y: [-0.14, 0.14]}
   min_distance: 0.04      # m between brick centres
   bricks:
     - {type: brick_2x2, colour: red, count: 2}

@@ -6,12 +6,12 @@ import math
 
 import numpy as np
 import pytest
-from helpers import pick, place, placement_error, run_ok
 from repac_core.robot import Motion, Robot
 
 from repac_cell_mujoco import MujocoCell, RobotError
 from repac_cell_mujoco.grasp import above
 from repac_cell_mujoco.plugin import repac_register_robots
+from repac_cell_mujoco.routines import pick, place, placement_error, run_ok
 
 
 def test_cell_builds_and_bricks_rest(cell: MujocoCell) -> None:
