@@ -9,6 +9,7 @@ physics:
   timestep: 0.002          # s; stiff pads (solref 0.004) need dt <= 2 ms
   control_substeps: 2      # physics steps per control cycle -> 4 ms cycle
   integrator: implicitfast # implicit in the actuator damping: stiff PD gains stay stable
+  cone: elliptic           # needed for the pads' own friction damping (solreffriction)
   sleep: true              # resting bricks fall asleep (CELL_FACTS: ~10x faster)
 
 table:
@@ -66,6 +67,7 @@ gripper:
   pad_friction: [1.0, 0.01, 0.0001]
   pad_solref: [0.004, 1]           # CELL_FACTS: stiff pads or bricks are squeezed through
   pad_solimp: [0.99, 0.999, 0.001]
+  pad_friction_damping: 1.8  # b * timestep of the pad friction rows (see scene._pad_pairs)
   kp: 1500                 # N/m on the width
   finger_damping: 4.0      # N s/m per finger
   close_speed: 0.025       # m/s per finger (CELL_FACTS: no failures in 400 trials)

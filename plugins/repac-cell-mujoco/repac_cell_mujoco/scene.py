@@ -1,10 +1,12 @@
 """Build the cell's MJCF model with dm_control.mjcf from the YAML data.
 
-Collision groups: static parts (table, trays, storage, baseplate) have contype 1
-and conaffinity 0; bricks 1/1; the gripper (palm, fingers, pads) 0/1; arm links
+Collision groups: static parts (table, trays, storage, baseplate) have contype 9
+and conaffinity 0; bricks 1/1; palm and finger links 0/1; pads 0/8; arm links
 0/0 (visual only, the cell layout keeps them clear of the table). So bricks touch
 everything, the gripper touches bricks and static parts but not itself, and no
-static pair is ever tested.
+static pair is ever tested. Pad-brick contacts come from explicit ``pair``
+elements instead, because only a pair can set the friction rows' own damping
+(``solreffriction``), see :func:`_pad_pairs`.
 """
 
 from __future__ import annotations
@@ -24,10 +26,12 @@ FINGER_JOINTS = ("finger_left", "finger_right")
 PAD_GEOMS = ("pad_left", "pad_right")
 GRIPPER_ACTUATOR = "gripper"
 
-_STATIC = {"contype": 1, "conaffinity": 0}
+_STATIC = {"contype": 1 | 8, "conaffinity": 0}
 _BRICK = {"contype": 1, "conaffinity": 1}
 _GRIPPER = {"contype": 0, "conaffinity": 1}
 _VISUAL = {"contype": 0, "conaffinity": 0, "group": 1}
+# Pads touch static parts through bit 8 and bricks only through explicit pairs.
+_PAD = {"contype": 0, "conaffinity": 8}
 
 _ARM_GREY = [0.9, 0.5, 0.1, 1.0]  # ABB orange
 _GRIPPER_GREY = [0.2, 0.2, 0.22, 1.0]
@@ -42,6 +46,7 @@ def build_model(data: CellData, bricks: list[BrickInstance]) -> mjcf.RootElement
     _gripper(root, flange, data)
     for brick in bricks:
         _brick(root, data, brick)
+        _pad_pairs(root, data, brick)
     _camera(root, data)
     return root
 
@@ -52,6 +57,7 @@ def _options(root: mjcf.RootElement, data: CellData) -> None:
     root.compiler.autolimits = True
     root.option.timestep = physics["timestep"]
     root.option.integrator = physics["integrator"]
+    root.option.cone = physics.get("cone", "pyramidal")
     if physics.get("sleep", True):
         root.option.flag.sleep = "enable"
     # Fast software rendering (CELL_FACTS: ~9 ms instead of ~113 ms a frame).
@@ -198,7 +204,7 @@ def _gripper(root: mjcf.RootElement, flange: mjcf.Element, data: CellData) -> No
                    rgba=_GRIPPER_GREY, **_GRIPPER)
         finger.add("geom", name=f"pad_{side}", type="box", size=[t, w, hh], pos=[sign * t, 0, tcp],
                    mass=g["finger_mass"] * 0.2, rgba=[0.1, 0.1, 0.1, 1], friction=g["pad_friction"],
-                   solref=g["pad_solref"], solimp=g["pad_solimp"], condim=4, priority=1, **_GRIPPER)
+                   solref=g["pad_solref"], solimp=g["pad_solimp"], condim=4, priority=1, **_PAD)
     # Jaws self-centre: the right finger follows the left one.
     root.equality.add("joint", name="finger_coupling", joint1="finger_left", joint2="finger_right",
                       polycoef=[0, 1, 0, 0, 0], solref=[0.005, 1])
@@ -218,6 +224,24 @@ def _brick(root: mjcf.RootElement, data: CellData, brick: BrickInstance) -> None
     body.add("geom", name=brick.name, type="box", size=spec.half_size, mass=spec.mass,
              rgba=data.bricks["colours"][brick.colour], friction=data.bricks["friction"],
              solref=data.bricks["solref"], solimp=data.bricks["solimp"], **_BRICK)
+
+
+def _pad_pairs(root: mjcf.RootElement, data: CellData, brick: BrickInstance) -> None:
+    """Pad-brick contacts with friction damping b = pad_friction_damping / dt.
+
+    MuJoCo's friction is a velocity-level constraint with damping b. When the arm
+    carries a brick around a curve, the centripetal acceleration a the pads need
+    makes the brick creep outwards at about a * (1/b - dt/2) (measured: 0.7 mm
+    per 1 m/s transfer at the default b = 1/dt). b * dt = 1.8 cuts that ninefold;
+    b * dt = 2 would cancel it but is the stability limit.
+    """
+    g = data.cell["gripper"]
+    mu, torsion, rolling = g["pad_friction"]
+    damping = g["pad_friction_damping"] / data.cell["physics"]["timestep"]
+    for pad in PAD_GEOMS:
+        root.contact.add("pair", geom1=pad, geom2=brick.name, condim=4,
+                         friction=[mu, mu, torsion, rolling, rolling], solref=g["pad_solref"],
+                         solimp=g["pad_solimp"], solreffriction=[-1.0, -damping])
 
 
 def _camera(root: mjcf.RootElement, data: CellData) -> None:
