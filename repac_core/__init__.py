@@ -3,11 +3,33 @@
 The public API is what this module exports; everything else is internal.
 """
 
-from .composite import DONE, FAIL, Arg, Call, CompositeSkill, Flow, FlowRun, Result, Script, SkillInterrupted, StateMachine
+from .composite import (
+                     DONE,
+                     FAIL,
+                     Arg,
+                     Call,
+                     CompositeSkill,
+                     Flow,
+                     FlowRun,
+                     Result,
+                     Script,
+                     SkillInterrupted,
+                     StateMachine,
+)
 from .context import SkillContext
 from .description import NO_DEFAULT, ObjectSpec, Param, SkillDescription
-from .errors import (ConfigError, DescriptionError, ParameterError, PlanError, PluginError, RepacError,
-                     RobotError, SkillFailed, TransitionError, UnknownSkillError)
+from .errors import (
+                     ConfigError,
+                     DescriptionError,
+                     ParameterError,
+                     PlanError,
+                     PluginError,
+                     RepacError,
+                     RobotError,
+                     SkillFailed,
+                     TransitionError,
+                     UnknownSkillError,
+)
 from .events import StatusEvent
 from .hookspecs import hookimpl
 from .manager import LoadReport, SkillsManager

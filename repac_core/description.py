@@ -8,8 +8,9 @@ in stage 3 the planner reads its preconditions and effects.
 from __future__ import annotations
 
 import re
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Iterable, Mapping
+from typing import Any
 
 from .errors import DescriptionError, ParameterError
 from .values import VALUE_TYPES, check_value

@@ -16,7 +16,8 @@ happen. This module imports nothing heavy, so listing plugins stays cheap.
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import pluggy
 

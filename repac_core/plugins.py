@@ -8,9 +8,10 @@ from __future__ import annotations
 
 import importlib.metadata as metadata
 import os
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from types import ModuleType
-from typing import Any, Callable, Iterable
+from typing import Any
 
 import pluggy
 

@@ -11,8 +11,9 @@ followed by a unit quaternion ``(x, y, z, qw, qx, qy, qz)`` in the world frame.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, Protocol, Sequence, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 Pose = tuple[float, float, float, float, float, float, float]
 """Position (m) and unit quaternion (w, x, y, z) in the world frame."""

@@ -7,8 +7,9 @@ returns the normalised value, or raises ``ValueError`` saying what was wrong.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from numbers import Real
-from typing import Any, Callable
+from typing import Any
 
 Checker = Callable[[Any], Any]
 

@@ -4,16 +4,13 @@ from __future__ import annotations
 
 import os
 import subprocess
-import sys
 import venv
 from pathlib import Path
 
 import pytest
+from support import ROOT
 
-ROOT = Path(__file__).resolve().parents[1]
 BROKEN = sorted((ROOT / "tests" / "plugins").iterdir())
-#: Entry-point names of the deliberately broken plugins, to switch them off.
-BROKEN_ENTRY_POINTS = "broken_import,broken_hook,broken_description,broken_raises,incompatible,copycat"
 
 
 class Venv:
@@ -47,8 +44,3 @@ def plugin_venv(tmp_path_factory) -> Venv:
     env.pip("install", "--no-build-isolation", "--no-deps", str(ROOT), str(ROOT / "plugins" / "repac-skills-basic"),
             *map(str, BROKEN))
     return env
-
-
-@pytest.fixture
-def python() -> str:
-    return sys.executable

@@ -4,9 +4,13 @@ from __future__ import annotations
 
 import threading
 import types
+from pathlib import Path
 
-from repac_core import (ObjectSpec, Param, PrimitiveSkill, SkillDescription, SkillsManager, State,
-                        hookimpl)
+from repac_core import ObjectSpec, Param, PrimitiveSkill, SkillDescription, SkillsManager, State, hookimpl
+
+ROOT = Path(__file__).resolve().parents[1]
+#: Entry-point names of the deliberately broken plugins in tests/plugins, to switch them off.
+BROKEN_ENTRY_POINTS = "broken_import,broken_hook,broken_description,broken_raises,incompatible,copycat"
 
 #: Table 1 of the REpac paper: the primitive skill "move to pose".
 MOVE_TO_POSE = SkillDescription(

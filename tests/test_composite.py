@@ -3,13 +3,26 @@
 from __future__ import annotations
 
 import threading
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import pytest
 from support import Blocker, Counter, manager_with
 
-from repac_core import (Arg, Call, CompositeSkill, Flow, FlowRun, Param, Result, Script, SkillDescription,
-                        SkillFailed, State, StateMachine)
+from repac_core import (
+    Arg,
+    Call,
+    CompositeSkill,
+    Flow,
+    FlowRun,
+    Param,
+    Result,
+    Script,
+    SkillDescription,
+    SkillFailed,
+    State,
+    StateMachine,
+)
 from repac_core.composite import ChildCall
 
 

@@ -71,7 +71,7 @@ steps:
     ("- skill: counter\n  parameters: {n: $broken}", "bad reference '$broken'"),
 ])
 def test_plan_errors_name_file_step_and_field(app, tmp_path, body, expected):
-    assert expected in _problems(app, tmp_path, "steps:\n" + "\n".join("  " + l for l in body.splitlines()))
+    assert expected in _problems(app, tmp_path, "steps:\n" + "\n".join("  " + line for line in body.splitlines()))
 
 
 def test_every_problem_of_a_plan_is_reported_at_once(app, tmp_path):

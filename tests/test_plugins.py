@@ -10,7 +10,7 @@ import re
 from pathlib import Path
 
 import pytest
-from conftest import BROKEN_ENTRY_POINTS, ROOT
+from support import BROKEN_ENTRY_POINTS, ROOT
 
 from repac_core import hookspecs
 

@@ -1,0 +1,54 @@
+"""Test, lint, benchmark and demo sessions for repac (``nox -l`` lists them)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import nox
+
+nox.options.sessions = ["tests"]
+nox.options.default_venv_backend = "venv"
+nox.options.reuse_existing_virtualenvs = False
+
+ROOT = Path(__file__).parent
+PYPROJECT = nox.project.load_toml("pyproject.toml")
+PLUGINS = sorted(p for p in (ROOT / "plugins").iterdir() if (p / "pyproject.toml").exists())
+
+
+def install_repac(session: nox.Session, *groups: str) -> None:
+    """The core and every plugin in plugins/, editable, plus the named dependency groups."""
+    session.install("-e", ".")
+    for plugin in PLUGINS:
+        session.install("-e", str(plugin.relative_to(ROOT)))
+    for group in groups:
+        session.install(*nox.project.dependency_groups(PYPROJECT, group))
+
+
+@nox.session
+def tests(session: nox.Session) -> None:
+    """Run the test suite of the core and of every plugin."""
+    install_repac(session, "test")
+    paths = ["tests", *(str((p / "tests").relative_to(ROOT)) for p in PLUGINS if (p / "tests").is_dir())]
+    session.run("pytest", *(session.posargs or paths), env={"MUJOCO_GL": "egl"})
+
+
+@nox.session(default=False)
+def lint(session: nox.Session) -> None:
+    """Check the code with ruff."""
+    session.install(*nox.project.dependency_groups(PYPROJECT, "lint"))
+    session.run("ruff", "check", *(session.posargs or ["."]))
+
+
+@nox.session(default=False)
+def bench(session: nox.Session) -> None:
+    """Run every benchmark in bench/ (each prints its figure, baseline and ratio)."""
+    install_repac(session, "test")
+    for script in session.posargs or sorted(str(p.relative_to(ROOT)) for p in (ROOT / "bench").glob("bench_*.py")):
+        session.run("python", script, env={"MUJOCO_GL": "egl"})
+
+
+@nox.session(default=False)
+def demo(session: nox.Session) -> None:
+    """Run the demo: a stage-1 plan on the installed skills."""
+    install_repac(session)
+    session.run("repac", "run", "domains/basic/hello.yaml", *session.posargs, env={"MUJOCO_GL": "egl"})

@@ -1,0 +1,49 @@
+"""The application configuration: robot, stage and components, with errors naming file and key."""
+
+from __future__ import annotations
+
+import pytest
+
+from repac_core import ConfigError
+from repac_core.config import load_config
+
+
+def _load(tmp_path, text: str):
+    path = tmp_path / "repac.toml"
+    path.write_text(text)
+    return load_config(path)
+
+
+def test_a_stage_1_configuration_names_the_robot_and_its_settings(tmp_path):
+    config = _load(tmp_path, '[application]\nname = "cell"\nstage = 1\n[robot]\nname = "mujoco_cell"\nseed = 3\n')
+    assert (config.name, config.stage, config.robot, config.robot_config) == ("cell", 1, "mujoco_cell", {"seed": 3})
+    assert config.components == {}
+
+
+def test_stage_3_needs_the_blackboard_the_knowledge_base_and_the_planner(tmp_path):
+    config = _load(tmp_path, "[application]\nstage = 3\n[components.blackboard]\npath = 'bb.sqlite'\n"
+                             "[components.knowledge_base]\n[components.planner]\nbackend = 'fast_downward'\n")
+    assert set(config.components) == {"blackboard", "knowledge_base", "planner"}
+
+
+@pytest.mark.parametrize("text, key, problem", [
+    ("[application]\nstage = 4\n", "application.stage", "must be 1, 2 or 3"),
+    ("[application]\nstage = true\n", "application.stage", "must be 1, 2 or 3"),
+    ("[application]\nstgae = 1\n", "application.stgae", "unknown key"),
+    ("[robots]\nname = 'x'\n", "robots", "unknown section"),
+    ("[robot]\nseed = 1\n", "robot.name", "missing"),
+    ("[application]\nstage = 1\n[components.blackboard]\n", "components.blackboard", "not part of stage 1"),
+    ("[application]\nstage = 2\n", "components.blackboard", "missing: stage 2 needs it"),
+    ("[application]\nstage = 2\n[components]\nblackboard = 3\n", "components.blackboard", "must be a table"),
+    ("[application\n", "-", "not valid TOML"),
+])
+def test_errors_name_the_file_and_the_key(tmp_path, text, key, problem):
+    with pytest.raises(ConfigError) as caught:
+        _load(tmp_path, text)
+    assert caught.value.key == key and problem in caught.value.problem
+    assert str(caught.value).startswith(f"{tmp_path / 'repac.toml'}: {key}: ")
+
+
+def test_a_missing_file_is_named(tmp_path):
+    with pytest.raises(ConfigError, match="nope.toml: -: cannot read"):
+        load_config(tmp_path / "nope.toml")
