@@ -140,7 +140,14 @@ def test_hold_mid_motion_then_continue_to_the_same_target(cell: MujocoCell) -> N
     assert 0.4 <= held_s < 1.0
     cell.settle(1.0)  # nobody steps: the arm holds still
     assert np.max(np.abs(np.array(cell.joint_positions()) - held_q)) < 2 * cell.settle_tolerance
-    run_ok(cell, motion)  # continue the same motion
+    p0, p1 = np.array(start[:3]), np.array(goal[:3])
+    axis = (p1 - p0) / np.linalg.norm(p1 - p0)
+    worst = 0.0
+    while not motion.step():  # continue the same motion, still on the same line
+        d = np.array(cell.tcp_pose()[:3]) - p0
+        worst = max(worst, float(np.linalg.norm(d - axis * (d @ axis))))
+    assert motion.error is None
+    assert worst < 5e-4
     assert np.allclose(cell.tcp_pose()[:3], goal[:3], atol=2e-5)
 
 
@@ -186,3 +193,40 @@ def test_camera_frame(cell: MujocoCell) -> None:
     assert float(frame.depth[round(fy * y / z + cy), round(fx * x / z + cx)]) < z
     with pytest.raises(RobotError):
         cell.capture("nope")
+
+
+def test_installed_plugin_loads_through_the_skills_manager() -> None:
+    from importlib.metadata import entry_points
+
+    if not any(ep.value == "repac_cell_mujoco.plugin" for ep in entry_points(group="repac")):
+        pytest.skip("repac-cell-mujoco is not installed (pip install -e plugins/repac-cell-mujoco)")
+    from repac_core.manager import SkillsManager
+
+    from conftest import DATA_DIR
+
+    manager = SkillsManager()
+    manager.load()
+    assert "mujoco_cell" in manager.robots
+    robot = manager.make_robot("mujoco_cell", {"data_dir": str(DATA_DIR)})
+    assert isinstance(robot, Robot)
+
+
+def test_grip_holds_mid_closing_then_completes_the_grasp(cell: MujocoCell) -> None:
+    half = cell.data.brick_types["brick_2x2"].half_size
+    from repac_cell_mujoco.grasp import grasp_pose
+
+    grasp = grasp_pose(cell.brick_pose("brick2"), half, 0.007, cell.tcp_pose())
+    run_ok(cell, cell.grip(0.04, 20.0))
+    run_ok(cell, cell.move_to_pose(above(grasp, 0.05), 0.5))
+    run_ok(cell, cell.move_linear(grasp, 0.1))
+    motion = cell.grip(0.0, 20.0)
+    for _ in range(60):  # 0.24 s at 50 mm/s: from 40 to 28 mm, not touching yet
+        assert not motion.step()
+    while not motion.decelerate():
+        pass
+    width = cell.gripper_width()
+    cell.settle(0.5)
+    assert abs(cell.gripper_width() - width) < 1e-4
+    run_ok(cell, motion)
+    assert cell.held_object() == "brick2"
+    assert cell.gripper_state().force == pytest.approx(20.0, rel=0.15)
