@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import random
 import threading
+import time
 
 import pytest
 from support import Blocker, Counter, Gate
@@ -196,9 +197,17 @@ def _legal(event) -> bool:
     return any(TRANSITIONS.get((event.from_state, c)) is event.to_state for c in Command)
 
 
+class Slow(Counter):
+    cycle_time = 0.0005
+
+
+#: stop and abort are rare enough for runs to complete, yet every command is sent.
+WEIGHTS = {Command.START: 3, Command.RESET: 3, Command.CLEAR: 3, Command.UNHOLD: 3, Command.HOLD: 2,
+           Command.STOP: 1, Command.ABORT: 1}
+
+
 def test_threads_hammering_one_skill_never_break_the_table_or_deadlock():
-    Blocker.release.clear()
-    skill = Blocker()
+    skill = Slow()
     events = []
     skill.subscribe(events.append)
     stop_hammering = threading.Event()
@@ -207,10 +216,11 @@ def test_threads_hammering_one_skill_never_break_the_table_or_deadlock():
     def hammer(seed: int) -> None:
         rng = random.Random(seed)
         while not stop_hammering.is_set():
-            command = rng.choice(list(Command))
+            time.sleep(rng.uniform(0, 0.002))
+            command = rng.choices(list(WEIGHTS), weights=list(WEIGHTS.values()))[0]
             try:
                 if command is Command.START:
-                    skill.start()
+                    skill.start(n=3)
                 else:
                     getattr(skill, command.value)()
             except TransitionError:
@@ -224,12 +234,16 @@ def test_threads_hammering_one_skill_never_break_the_table_or_deadlock():
     threads.append(threading.Thread(target=drive))
     for thread in threads:
         thread.start()
-    threading.Event().wait(1.0)
+    deadline = time.monotonic() + 20.0  # hammer until every state was seen (about 1 s here)
+    while time.monotonic() < deadline and {e.to_state for e in list(events)} != set(State):
+        time.sleep(0.1)
+    time.sleep(0.2)
     stop_hammering.set()
     for thread in threads:
         thread.join(10)
     assert not any(t.is_alive() for t in threads), "deadlock"
-    assert len(events) > 100 and refused
+    missing = set(State) - {e.to_state for e in events}
+    assert refused and not missing, f"the hammering never reached {missing}"
     for before, after in zip(events, events[1:]):
         assert before.to_state is after.from_state, "events form one chain"
     assert all(_legal(e) for e in events), [str(e) for e in events if not _legal(e)][:5]

@@ -112,7 +112,7 @@ def test_every_hook_is_documented_and_named_in_the_readme():
 def test_the_hookspec_module_imports_nothing_heavy():
     source = Path(hookspecs.__file__).read_text()
     imports = re.findall(r"^(?:from|import) (\S+)", source, flags=re.M)
-    assert set(imports) <= {"__future__", "typing", "pluggy"}
+    assert set(imports) <= {"__future__", "typing", "collections.abc", "pluggy"}
 
 
 @pytest.mark.parametrize("package", sorted(p.name for p in (ROOT / "tests" / "plugins").iterdir()))
