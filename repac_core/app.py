@@ -8,7 +8,7 @@ from typing import Any
 
 from .config import DEFAULT_FILE, AppConfig, load_config
 from .controller import RobotController
-from .errors import PluginError
+from .errors import ConfigError, PluginError, RepacError
 from .manager import SkillsManager
 from .plan import ActionPlan, load_plan, parse_plan
 from .task import Progress, Task, TaskController
@@ -30,15 +30,23 @@ class Application:
             raise PluginError("plugins failed to load:\n" + "\n".join(
                 f"  {r.kind} {r.name} ({r.distribution} {r.version}): {r.reason}" for r in report.failures))
         if robot is None and self.config.robot:
-            robot = self.manager.make_robot(self.config.robot, self.config.robot_config)
+            robot = self._build("robot.name", self.manager.make_robot, self.config.robot, self.config.robot_config)
         self.robot = robot
-        services = {name: self.manager.make_service(name, settings)
+        services = {name: self._build(f"components.{name}", self.manager.make_service, name, settings)
                     for name, settings in self.config.components.items()}
         self.context = self.manager.context(robot=robot, services=services)
         hook = self.manager.plugin_manager.hook
         self.tasks = TaskController(self.manager.create, self.context, on_progress)
         self.controller = RobotController(self.tasks, on_task=lambda what, task: (
             hook.repac_task_started(task=task) if what == "started" else hook.repac_task_finished(task=task)))
+
+    def _build(self, key: str, make: Callable[[str, dict[str, Any]], Any], name: str,
+               settings: dict[str, Any]) -> Any:
+        """Build a configured part; a failure names the configuration file and key."""
+        try:
+            return make(name, settings)
+        except RepacError as error:
+            raise ConfigError(self.config.source, key, str(error)) from error
 
     @classmethod
     def from_file(cls, path: str | Path | None = None, **kwargs: Any) -> Application:

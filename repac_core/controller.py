@@ -80,6 +80,7 @@ class RobotController:
             if task.status is not TaskStatus.QUEUED:
                 continue
             self._current = task
+            task.status = TaskStatus.RUNNING
             self._notify("started", task)
             self.tasks.run(task)
             self._notify("finished", task)

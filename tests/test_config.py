@@ -47,3 +47,33 @@ def test_errors_name_the_file_and_the_key(tmp_path, text, key, problem):
 def test_a_missing_file_is_named(tmp_path):
     with pytest.raises(ConfigError, match="nope.toml: -: cannot read"):
         load_config(tmp_path / "nope.toml")
+
+
+def test_an_unknown_robot_or_component_is_named_with_file_and_key(tmp_path):
+    from support import manager_with
+
+    from repac_core.app import Application
+
+    path = tmp_path / "repac.toml"
+    path.write_text('[robot]\nname = "ur5"\n')
+    with pytest.raises(ConfigError) as caught:
+        Application.from_file(path, manager=manager_with())
+    assert str(caught.value).startswith(f"{path}: robot.name: unknown robot 'ur5'")
+    path.write_text("[application]\nstage = 2\n[components.blackboard]\n")
+    with pytest.raises(ConfigError, match="components.blackboard: unknown component 'blackboard'"):
+        Application.from_file(path, manager=manager_with())
+
+
+def test_the_robot_factory_gets_the_robot_table(tmp_path):
+    from support import manager_with
+
+    from repac_core.app import Application
+
+    built = []
+    manager = manager_with(repac_register_robots=lambda register: register(
+        "recorder", lambda config: built.append(config) or "a robot"))
+    path = tmp_path / "repac.toml"
+    path.write_text('[robot]\nname = "recorder"\nspeed = 0.5\n')
+    app = Application.from_file(path, manager=manager)
+    assert app.robot == "a robot" and built == [{"speed": 0.5}]
+    assert app.context.robot == "a robot"
