@@ -71,7 +71,12 @@ class MeshcatMirror:
         self.server: LocalServer | None = None
         if visualizer is None:
             self.server = LocalServer()
-            visualizer = meshcat.Visualizer(zmq_url=self.server.zmq_url)
+            # Build the window by hand: meshcat's own constructor opens a first
+            # socket, asks for the URL and drops that socket unclosed.
+            window = meshcat.visualizer.ViewerWindow.__new__(meshcat.visualizer.ViewerWindow)
+            window.server_proc, window.zmq_url, window.web_url = None, self.server.zmq_url, self.server.web_url
+            window.connect_zmq()
+            visualizer = meshcat.Visualizer(window=window)
         self.vis = visualizer
         self._moving: list[int] = []
         self._animation: Any = None

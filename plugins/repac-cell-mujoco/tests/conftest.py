@@ -16,6 +16,12 @@ DATA_DIR = Path(__file__).resolve().parents[3] / "domains" / "lego"
 
 
 @pytest.fixture
-def cell() -> MujocoCell:
+def data_dir() -> Path:
+    """The checkout's ``domains/lego``."""
+    return DATA_DIR
+
+
+@pytest.fixture
+def cell(data_dir: Path) -> MujocoCell:
     """A freshly built cell (about 0.1 s), arm at home, gripper open."""
-    return MujocoCell({"data_dir": str(DATA_DIR)})
+    return MujocoCell({"data_dir": str(data_dir)})

@@ -24,12 +24,10 @@ def test_cell_builds_and_bricks_rest(cell: MujocoCell) -> None:
         assert np.allclose(cell.brick_pose(name)[:3], pose[:3], atol=5e-5), name
 
 
-def test_plugin_registers_the_cell_factory() -> None:
+def test_plugin_registers_the_cell_factory(data_dir) -> None:
     registered = {}
     repac_register_robots(lambda name, factory: registered.setdefault(name, factory))
-    from conftest import DATA_DIR
-
-    robot = registered["mujoco_cell"]({"data_dir": str(DATA_DIR), "name": "cell1"})
+    robot = registered["mujoco_cell"]({"data_dir": str(data_dir), "name": "cell1"})
     assert robot.info.name == "cell1"
 
 
@@ -195,19 +193,17 @@ def test_camera_frame(cell: MujocoCell) -> None:
         cell.capture("nope")
 
 
-def test_installed_plugin_loads_through_the_skills_manager() -> None:
+def test_installed_plugin_loads_through_the_skills_manager(data_dir) -> None:
     from importlib.metadata import entry_points
 
     if not any(ep.value == "repac_cell_mujoco.plugin" for ep in entry_points(group="repac")):
         pytest.skip("repac-cell-mujoco is not installed (pip install -e plugins/repac-cell-mujoco)")
     from repac_core.manager import SkillsManager
 
-    from conftest import DATA_DIR
-
     manager = SkillsManager()
     manager.load()
     assert "mujoco_cell" in manager.robots
-    robot = manager.make_robot("mujoco_cell", {"data_dir": str(DATA_DIR)})
+    robot = manager.make_robot("mujoco_cell", {"data_dir": str(data_dir)})
     assert isinstance(robot, Robot)
 
 
