@@ -46,6 +46,9 @@ arm:
   # Link masses (kg): ASSUMED split of the 98 kg robot (the base is fixed).
   link_masses: [25.0, 15.0, 12.0, 4.0, 2.0, 0.3]
   home_deg: [0, 0, 0, 0, 90, 0]   # tool pointing down over the work area
+  # Arm turned away so the overhead camera sees the whole work area (at home the
+  # forearm, 0.3 m below the camera, hides a band across the image).
+  camera_clear_deg: [180, -20, 0, 0, 90, 0]
   max_tcp_speed: 1.0       # m/s, a cell limit (the IRB 140 itself does 2.5 m/s)
   # Settling at the end of a motion: done when every joint is within
   # settle_tolerance (rad) of the target and slower than settle_speed (rad/s),

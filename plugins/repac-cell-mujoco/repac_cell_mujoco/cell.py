@@ -96,6 +96,7 @@ class MujocoCell:
         self.force_range = tuple(grip["force_range"])
         self._contact_threshold = float(grip["contact_force_threshold"])
         self.home = np.radians(arm["home_deg"])
+        self.camera_clear = np.radians(arm["camera_clear_deg"])
         self.info = RobotInfo(
             name=str(config.get("name", arm["name"])),
             joint_names=tuple(j.name for j in joints),

@@ -66,10 +66,11 @@ def _options(root: mjcf.RootElement, data: CellData) -> None:
     width, height = data.cell["camera"]["resolution"]
     getattr(root.visual, "global").offwidth = max(640, width)
     getattr(root.visual, "global").offheight = max(480, height)
-    root.visual.headlight.ambient = [0.4, 0.4, 0.4]
-    root.visual.headlight.diffuse = [0.5, 0.5, 0.5]
-    root.worldbody.add("light", name="top", pos=[0.4, 0, 3.0], dir=[0, 0, -1],
-                       directional=True, castshadow=False, diffuse=[0.5, 0.5, 0.5])
+    root.visual.headlight.ambient = [0.3, 0.3, 0.3]
+    root.visual.headlight.diffuse = [0.3, 0.3, 0.3]
+    root.visual.headlight.specular = [0.0, 0.0, 0.0]
+    root.worldbody.add("light", name="top", pos=[0.4, 0, 3.0], dir=[0, 0, -1], directional=True,
+                       castshadow=False, diffuse=[0.4, 0.4, 0.4], specular=[0.0, 0.0, 0.0])
 
 
 def _static_parts(root: mjcf.RootElement, data: CellData) -> None:

@@ -172,7 +172,13 @@ def test_closing_on_nothing_is_a_missed_grasp(cell: MujocoCell) -> None:
 
 
 def test_camera_frame(cell: MujocoCell) -> None:
+    run_ok(cell, cell.move_joints(cell.camera_clear, 1.0))
     frame = cell.capture("overhead")
+    # Every loose brick is seen: its top is 9.6 mm nearer than the table.
+    for name in cell.brick_names()[6:]:
+        x, y, z = (np.array(cell.brick_pose(name)[:3]) - np.array(frame.camera_pose[:3])) * [1, -1, -1]
+        u, v = frame.intrinsics[0] * x / z + frame.intrinsics[2], frame.intrinsics[1] * y / z + frame.intrinsics[3]
+        assert float(frame.depth[round(v), round(u)]) == pytest.approx(z - 0.0048, abs=1.5e-3), name
     assert frame.rgb.shape == (240, 320, 3) and frame.rgb.dtype == np.uint8
     assert frame.depth.shape == (240, 320)
     fx, fy, cx, cy = frame.intrinsics
@@ -185,7 +191,9 @@ def test_camera_frame(cell: MujocoCell) -> None:
     u, v = fx * x / z + cx, fy * y / z + cy
     assert z == pytest.approx(1.0)
     assert float(frame.depth[round(v), round(u)]) == pytest.approx(1.0, abs=2e-3)
-    # The TCP (gripper pads at home) shows up nearer, where it projects.
+    # At home the TCP (between the pads) shows up nearer, where it projects.
+    cell.reset()
+    frame = cell.capture("overhead")
     tcp = np.array(cell.tcp_pose()[:3])
     x, y, z = rotation.T @ (tcp - position)
     assert float(frame.depth[round(fy * y / z + cy), round(fx * x / z + cx)]) < z

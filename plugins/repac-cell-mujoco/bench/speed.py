@@ -1,0 +1,62 @@
+"""Raw speeds of the cell: physics steps, control cycles, IK, camera frames.
+
+    MUJOCO_GL=egl python bench/speed.py
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+HERE = Path(__file__).resolve().parent
+sys.path[:0] = [str(HERE.parent), str(HERE.parents[2])]
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from repac_cell_mujoco import MujocoCell  # noqa: E402
+
+DATA = HERE.parents[2] / "domains" / "lego"
+
+
+def timed(label: str, count: int, unit: str, fn) -> None:
+    start = time.perf_counter()
+    fn()
+    wall = time.perf_counter() - start
+    print(f"{label:<44s} {count / wall:>10.0f} {unit}/s  ({wall / count * 1e3:.3f} ms each)")
+
+
+def main() -> None:
+    start = time.perf_counter()
+    cell = MujocoCell({"data_dir": str(DATA)})
+    print(f"{'build the cell':<44s} {(time.perf_counter() - start) * 1e3:>10.0f} ms")
+    cell.settle(1.0)  # let the bricks fall asleep
+    m, d = cell.model, cell.mjdata
+    print(f"awake trees after 1 s: {d.ntree_awake} of {m.ntree}")
+    timed("mj_step, arm holding, bricks resting", 5000, "steps", lambda: [mujoco.mj_step(m, d) for _ in range(5000)])
+    timed("settle(): Python control cycle (2 steps)", 2500, "cycles", lambda: cell.settle(10.0))
+    motion = cell.move_joints(np.radians([40, 20, -10, 30, 60, 20]), 1.0)
+    cycles = [0]
+
+    def move() -> None:
+        while not motion.step():
+            cycles[0] += 1
+
+    start = time.perf_counter()
+    move()
+    wall = time.perf_counter() - start
+    print(f"{'move_joints stepped to the end':<44s} {cycles[0] / wall:>10.0f} cycles/s  "
+          f"(sim {cycles[0] * cell.control_period:.2f} s in wall {wall * 1e3:.0f} ms)")
+    pose = cell.tcp_pose()
+    target = (pose[0], pose[1] - 0.1, pose[2] - 0.1, *pose[3:])
+    timed("solve_ik from the current setpoint", 200, "solves", lambda: [cell.solve_ik(target) for _ in range(200)])
+    timed("plan move_linear over 0.14 m", 50, "plans", lambda: [cell.move_linear(target, 0.5) for _ in range(50)])
+    cell.capture("overhead")
+    timed("capture RGB + depth 320x240", 50, "frames", lambda: [cell.capture("overhead") for _ in range(50)])
+
+
+if __name__ == "__main__":
+    main()
