@@ -177,7 +177,11 @@ class MujocoCell:
         return ArmMotion(self, path, sdot, sddot)
 
     def move_linear(self, pose: Pose, velocity: float) -> ArmMotion:
-        """Straight TCP line (position linear, orientation slerp) at ``velocity`` m/s."""
+        """Straight TCP line (position linear, orientation slerp) at ``velocity`` m/s.
+
+        A line through the wrist singularity (axis 5 at zero) is allowed but slowed
+        down there, so that axes 4 and 6 stay within their acceleration limits.
+        """
         self._check_tcp_speed(velocity)
         position, quat = self._check_pose(pose)
         p0, r0 = self.kinematics.fk(self._q_ref)
@@ -187,7 +191,10 @@ class MujocoCell:
         knots = [self._q_ref.copy()]
         for i in range(1, n):
             t = i / (n - 1)
-            result = self.kinematics.solve(p0 + t * (position - p0), slerp(r0, quat, t), knots[-1])
+            # Predictor-corrector: seed with the extrapolated joint vector so the
+            # damped solve barely touches directions that are weak near a singularity.
+            seed = 2 * knots[-1] - knots[-2] if len(knots) > 1 else knots[-1]
+            result = self.kinematics.solve(p0 + t * (position - p0), slerp(r0, quat, t), seed)
             if not result.converged:
                 raise RobotError(self._unreachable_message(position, result, f"at {t:.0%} of the line"))
             if np.max(np.abs(result.q - knots[-1])) > _MAX_KNOT_JUMP:
