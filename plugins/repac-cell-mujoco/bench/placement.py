@@ -34,7 +34,7 @@ def run_seed(seed: int, speed: float) -> tuple[list[tuple[str, float, float]], f
     targets: dict[str, tuple] = {}
     trays = {"tower": ["brick1", "brick2", "brick3"], "bridge": ["brick4", "brick5", "brick6"]}
     for product, names in trays.items():
-        for name, spec in zip(names, cell.product_targets(product)):
+        for name, spec in zip(names, cell.product_targets(product), strict=True):
             targets[name] = spec.pose
     slots = [loc for loc in cell.locations().values() if loc.kind == "storage"]
     for name in cell.brick_names()[6:]:

@@ -17,8 +17,8 @@ gripper squeezing.
 
 from __future__ import annotations
 
-import math
-from typing import Any, Callable, Sequence
+from collections.abc import Callable, Sequence
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -32,12 +32,8 @@ from .data import CellData, load_cell_data
 from .errors import RobotError
 from .kinematics import Kinematics
 from .motion import ArmMotion, GripMotion, _CellMotion
-from .poses import Pose, angle_between, make_pose, slerp, split
-from .trajectory import JointPath, SampledPath, scaling_limits
-
-_LINEAR_STEP = 0.002  # m between IK samples of a straight-line motion
-_LINEAR_ANGLE_STEP = math.radians(1.0)
-_MAX_KNOT_JUMP = 0.1  # rad between neighbouring samples: more means a singularity or flip
+from .planner import Planner
+from .poses import Pose, make_pose, split
 
 
 class MujocoCell:
@@ -60,6 +56,8 @@ class MujocoCell:
         self._setup_indices()
         self._setup_limits(config)
         self.kinematics = Kinematics(self.model, self.info.joint_names, scene.TCP_SITE)
+        self.planner = Planner(self.kinematics, self.info, self.speed_limits, self.accel_limits,
+                               self._shoulder_and_reach())
         self.cameras = Cameras(self.model, self.data.cell["camera"])
         self._active: _CellMotion | None = None
         self.reset()
@@ -141,7 +139,7 @@ class MujocoCell:
         contact threshold."""
         forces = self._pad_forces()
         best = 0.0
-        for body, (left, right) in forces.items():
+        for left, right in forces.values():
             best = max(best, min(left, right))
         holding = best >= self._contact_threshold and self.gripper_width() > 5e-4
         return GripperState(width=self.gripper_width(), force=best, holding=holding)
@@ -159,52 +157,19 @@ class MujocoCell:
     # -- Robot protocol: motions ------------------------------------------------
     def move_joints(self, target: Sequence[float], velocity: float) -> ArmMotion:
         """Joint-space straight line to ``target`` at ``velocity`` x the speed limits."""
-        q1 = self._check_joints(target)
-        if not (isinstance(velocity, (int, float)) and 0.0 < velocity <= 1.0):
-            raise RobotError(f"joint velocity must be a fraction in (0, 1] of the limits, got {velocity!r}")
-        path = JointPath(self._q_ref.copy(), q1)
-        sdot, sddot = scaling_limits(path, self.speed_limits * velocity, self.accel_limits)
-        return ArmMotion(self, path, sdot, sddot)
+        return ArmMotion(self, *self.planner.joint_line(self._q_ref, target, velocity))
 
     def move_to_pose(self, pose: Pose, velocity: float) -> ArmMotion:
         """Joint-interpolated motion to ``pose``; the TCP never exceeds ``velocity`` m/s."""
-        self._check_tcp_speed(velocity)
-        position, quat = self._check_pose(pose)
-        q1 = self._solve(position, quat, self._q_ref)
-        path = JointPath(self._q_ref.copy(), q1)
-        cap = velocity / max(self._tcp_path_length_rate(path), 1e-9)
-        sdot, sddot = scaling_limits(path, self.speed_limits, self.accel_limits, cap)
-        return ArmMotion(self, path, sdot, sddot)
+        return ArmMotion(self, *self.planner.to_pose(self._q_ref, pose, velocity))
 
     def move_linear(self, pose: Pose, velocity: float) -> ArmMotion:
         """Straight TCP line (position linear, orientation slerp) at ``velocity`` m/s.
 
         A line through the wrist singularity (axis 5 at zero) is allowed but slowed
-        down there, so that axes 4 and 6 stay within their acceleration limits.
+        down, so that axes 4 and 6 stay within their acceleration limits.
         """
-        self._check_tcp_speed(velocity)
-        position, quat = self._check_pose(pose)
-        p0, r0 = self.kinematics.fk(self._q_ref)
-        length = float(np.linalg.norm(position - p0))
-        angle = angle_between(r0, quat)
-        n = max(2, math.ceil(length / _LINEAR_STEP), math.ceil(angle / _LINEAR_ANGLE_STEP)) + 1
-        knots = [self._q_ref.copy()]
-        for i in range(1, n):
-            t = i / (n - 1)
-            # Predictor-corrector: seed with the extrapolated joint vector so the
-            # damped solve barely touches directions that are weak near a singularity.
-            seed = 2 * knots[-1] - knots[-2] if len(knots) > 1 else knots[-1]
-            result = self.kinematics.solve(p0 + t * (position - p0), slerp(r0, quat, t), seed)
-            if not result.converged:
-                raise RobotError(self._unreachable_message(position, result, f"at {t:.0%} of the line"))
-            if np.max(np.abs(result.q - knots[-1])) > _MAX_KNOT_JUMP:
-                raise RobotError(f"the straight line to {tuple(np.round(position, 4))} passes a singularity "
-                                 f"or needs a configuration change at {t:.0%}")
-            knots.append(result.q)
-        path = SampledPath(np.array(knots))
-        cap = velocity / length if length > 1e-9 else math.inf
-        sdot, sddot = scaling_limits(path, self.speed_limits, self.accel_limits, cap)
-        return ArmMotion(self, path, sdot, sddot)
+        return ArmMotion(self, *self.planner.linear(self._q_ref, pose, velocity))
 
     def grip(self, width: float, force: float) -> GripMotion:
         """Fingers towards ``width`` (m, 0 to the stroke), squeezing with at most ``force`` N."""
@@ -248,9 +213,8 @@ class MujocoCell:
 
     def solve_ik(self, pose: Pose, seed: Sequence[float] | None = None) -> tuple[float, ...]:
         """Joint vector for ``pose`` (nearest to ``seed``, default the current setpoint)."""
-        position, quat = self._check_pose(pose)
         seed_q = self._q_ref if seed is None else np.asarray(seed, float)
-        return tuple(float(v) for v in self._solve(position, quat, seed_q))
+        return tuple(float(v) for v in self.planner.solve(pose, seed_q))
 
     def forward_kinematics(self, joints: Sequence[float]) -> Pose:
         pos, quat = self.kinematics.fk(np.asarray(joints, float))
@@ -280,15 +244,21 @@ class MujocoCell:
         """Put ``names`` at seeded random resting poses on the table; returns them."""
         types = [self.bricks[n].brick_type for n in names]
         poses = layout_mod.scatter_poses(self.data, types, seed, region, min_distance)
-        for name, pose in zip(names, poses):
+        for name, pose in zip(names, poses, strict=True):
             self.set_brick_pose(name, pose)
-        return dict(zip(names, poses))
+        return dict(zip(names, poses, strict=True))
 
     def locations(self) -> dict[str, layout_mod.Location]:
         return layout_mod.locations(self.data)
 
     def product_targets(self, product: str) -> list[layout_mod.ProductBrick]:
         return layout_mod.product_targets(self.data, product)
+
+    def _shoulder_and_reach(self) -> tuple[np.ndarray, float]:
+        arm = self.data.cell["arm"]
+        shoulder = np.array([*arm["base"], self.data.table_top + arm["base_height"]])
+        reach = arm["a1"] + arm["a2"] + arm["d4"] + arm["d6"] + self.data.cell["gripper"]["tcp_offset"]
+        return shoulder, float(reach)
 
     # -- controller internals (used by the motions) -------------------------------
     def _activate(self, motion: _CellMotion) -> None:
@@ -347,72 +317,6 @@ class MujocoCell:
         if name not in self.bricks:
             raise KeyError(f"unknown brick {name!r}")
         return int(self.model.jnt_qposadr[self.model.joint(name).id])
-
-    # -- validation and IK -------------------------------------------------------
-    def _check_joints(self, target: Sequence[float]) -> np.ndarray:
-        try:
-            q = np.asarray(target, dtype=float)
-        except (TypeError, ValueError) as e:
-            raise RobotError(f"joint target must be {len(self._qadr)} numbers, got {target!r}") from e
-        if q.shape != self._qadr.shape or not np.all(np.isfinite(q)):
-            raise RobotError(f"joint target must be {len(self._qadr)} finite numbers, got {target!r}")
-        if not self.kinematics.within_limits(q):
-            bad = [
-                f"{name} {math.degrees(v):.1f} deg not in [{math.degrees(lo):.0f}, {math.degrees(hi):.0f}]"
-                for name, v, (lo, hi) in zip(self.info.joint_names, q, self.info.joint_limits)
-                if not lo <= v <= hi
-            ]
-            raise RobotError("joint target outside the limits: " + "; ".join(bad))
-        return q
-
-    def _check_pose(self, pose: Pose) -> tuple[np.ndarray, np.ndarray]:
-        try:
-            return split(pose)
-        except (TypeError, ValueError) as e:
-            raise RobotError(f"invalid pose: {e}") from e
-
-    def _check_tcp_speed(self, velocity: float) -> None:
-        limit = self.info.max_tcp_speed
-        if not (isinstance(velocity, (int, float)) and 0.0 < velocity <= limit):
-            raise RobotError(f"TCP speed must be in (0, {limit}] m/s, got {velocity!r}")
-
-    def _solve(self, position: np.ndarray, quat: np.ndarray, seed: np.ndarray) -> np.ndarray:
-        """IK nearest to ``seed``: try the seed first, then a few standard postures."""
-        first = self.kinematics.solve(position, quat, seed)
-        if first.converged:
-            return first.q
-        heading = math.atan2(position[1], position[0])
-        candidates = []
-        for j3 in (0.0, -0.8, 0.6):
-            for j5 in (math.pi / 2, -math.pi / 2, 0.5):
-                for j4, j6 in ((0.0, 0.0), (math.pi, 0.0), (0.0, math.pi)):
-                    guess = np.array([heading, 0.3, j3, j4, j5, j6])
-                    result = self.kinematics.solve(position, quat, guess)
-                    if result.converged:
-                        candidates.append(result.q)
-            if candidates:
-                break
-        if not candidates:
-            raise RobotError(self._unreachable_message(position, first, ""))
-        return min(candidates, key=lambda q: float(np.sum((q - seed) ** 2)))
-
-    def _unreachable_message(self, position: np.ndarray, result: Any, where: str) -> str:
-        arm = self.data.cell["arm"]
-        shoulder = np.array([*arm["base"], self.data.table_top + arm["base_height"]])
-        distance = float(np.linalg.norm(position - shoulder))
-        reach = arm["a1"] + arm["a2"] + arm["d4"] + arm["d6"] + self.data.cell["gripper"]["tcp_offset"]
-        why = f"{distance:.3f} m from the shoulder, reach {reach:.3f} m" if distance > reach else \
-            f"no solution within the joint limits (residual {result.position_error * 1e3:.2f} mm, " \
-            f"{math.degrees(result.rotation_error):.2f} deg)"
-        place = f" {where}" if where else ""
-        return f"pose {tuple(np.round(position, 4))} unreachable{place}: {why}"
-
-    def _tcp_path_length_rate(self, path: JointPath) -> float:
-        """Largest |dp/ds| of the TCP along a joint-space line (sampled)."""
-        points = [self.kinematics.fk(path.eval(s)[0])[0] for s in np.linspace(0.0, 1.0, 33)]
-        steps = np.linalg.norm(np.diff(np.array(points), axis=0), axis=1)
-        return float(np.max(steps) * 32 * 1.05)
-
 
 def create(config: dict[str, Any]) -> MujocoCell:
     """Robot factory registered as ``mujoco_cell``."""

@@ -10,7 +10,7 @@ does not spin needlessly.
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 

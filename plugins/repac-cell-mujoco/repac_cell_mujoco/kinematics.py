@@ -11,8 +11,8 @@ and keeps the solution continuous when seeded from the previous joint vector.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import mujoco
 import numpy as np

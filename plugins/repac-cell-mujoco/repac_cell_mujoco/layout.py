@@ -149,7 +149,7 @@ def initial_bricks(data: CellData, seed: int = 0) -> list[BrickInstance]:
             placed.append((brick["type"], brick["colour"], pose))
     loose = data.layout["loose"]
     kinds = [(b["type"], b["colour"]) for b in loose["bricks"] for _ in range(b["count"])]
-    for (brick_type, colour), pose in zip(kinds, scatter_poses(data, [k[0] for k in kinds], seed)):
+    for (brick_type, colour), pose in zip(kinds, scatter_poses(data, [k[0] for k in kinds], seed), strict=True):
         placed.append((brick_type, colour, pose))
     return [BrickInstance(f"brick{i + 1}", t, c, p) for i, (t, c, p) in enumerate(placed)]
 

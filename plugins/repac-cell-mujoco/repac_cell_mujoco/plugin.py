@@ -5,7 +5,8 @@ MuJoCo is imported only when a cell is built, so loading the plugin stays cheap.
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 from repac_core import hookimpl
 

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from dm_control import mjcf
 
 from .data import CellData
@@ -157,7 +156,7 @@ def _arm(root: mjcf.RootElement, data: CellData) -> mjcf.Element:
         ([0, 0, 0], [1, 0, 0], [0.02, 0, 0, d6, 0, 0], 0.032),
     ]
     parent = base
-    for i, ((offset, axis, fromto, radius), spec, mass) in enumerate(zip(chain, joints, masses)):
+    for i, ((offset, axis, fromto, radius), spec, mass) in enumerate(zip(chain, joints, masses, strict=True)):
         body = parent.add("body", name=f"{p}link{i + 1}", pos=offset, gravcomp=1)
         body.add("joint", name=spec.name, type="hinge", axis=axis, range=[spec.lower, spec.upper],
                  armature=spec.armature, damping=0.0)

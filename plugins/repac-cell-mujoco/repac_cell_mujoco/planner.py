@@ -1,0 +1,141 @@
+"""Turning motion requests into checked joint paths and their speed bounds.
+
+Everything here runs before the arm moves: a request that cannot be carried out
+raises :class:`RobotError` and leaves the cell untouched.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from repac_core.robot import RobotInfo
+
+from .errors import RobotError
+from .kinematics import Kinematics
+from .poses import Pose, angle_between, slerp, split
+from .trajectory import JointPath, SampledPath, scaling_limits
+
+_LINEAR_STEP = 0.002  # m between IK samples of a straight-line motion
+_LINEAR_ANGLE_STEP = math.radians(1.0)
+_MAX_KNOT_JUMP = 0.1  # rad between neighbouring samples: more means a singularity or flip
+
+Plan = tuple[JointPath | SampledPath, float, float]
+"""A path q(s) and the largest ds/dt and d2s/dt2 it may be run at."""
+
+
+class Planner:
+    """Plans the arm's three kinds of motion from a start joint vector."""
+
+    def __init__(self, kinematics: Kinematics, info: RobotInfo, speed_limits: np.ndarray,
+                 accel_limits: np.ndarray, shoulder_and_reach: tuple[np.ndarray, float]) -> None:
+        self.kinematics = kinematics
+        self.info = info
+        self.speed_limits, self.accel_limits = speed_limits, accel_limits
+        self.shoulder, self.reach = shoulder_and_reach
+
+    def joint_line(self, q0: np.ndarray, target: Sequence[float], fraction: float) -> Plan:
+        """Straight line in joint space at ``fraction`` of every joint's speed limit."""
+        q1 = self.check_joints(target)
+        if not (isinstance(fraction, (int, float)) and 0.0 < fraction <= 1.0):
+            raise RobotError(f"joint velocity must be a fraction in (0, 1] of the limits, got {fraction!r}")
+        path = JointPath(q0.copy(), q1)
+        return (path, *scaling_limits(path, self.speed_limits * fraction, self.accel_limits))
+
+    def to_pose(self, q0: np.ndarray, pose: Pose, speed: float) -> Plan:
+        """Joint-space line to the IK solution of ``pose``, TCP speed at most ``speed``."""
+        self.check_tcp_speed(speed)
+        path = JointPath(q0.copy(), self.solve(pose, q0))
+        cap = speed / max(self._tcp_path_length_rate(path), 1e-9)
+        return (path, *scaling_limits(path, self.speed_limits, self.accel_limits, cap))
+
+    def linear(self, q0: np.ndarray, pose: Pose, speed: float) -> Plan:
+        """Straight TCP line sampled every 2 mm / 1 deg, each sample solved by IK."""
+        self.check_tcp_speed(speed)
+        position, quat = self.check_pose(pose)
+        p0, r0 = self.kinematics.fk(q0)
+        length = float(np.linalg.norm(position - p0))
+        angle = angle_between(r0, quat)
+        n = max(2, math.ceil(length / _LINEAR_STEP), math.ceil(angle / _LINEAR_ANGLE_STEP)) + 1
+        knots = [q0.copy()]
+        for i in range(1, n):
+            t = i / (n - 1)
+            # Predictor-corrector: seed with the extrapolated joint vector so the
+            # damped solve barely touches directions that are weak near a singularity.
+            seed = 2 * knots[-1] - knots[-2] if len(knots) > 1 else knots[-1]
+            result = self.kinematics.solve(p0 + t * (position - p0), slerp(r0, quat, t), seed)
+            if not result.converged:
+                raise RobotError(self._unreachable_message(position, result, f"at {t:.0%} of the line"))
+            if np.max(np.abs(result.q - knots[-1])) > _MAX_KNOT_JUMP:
+                raise RobotError(f"the straight line to {tuple(np.round(position, 4))} passes a singularity "
+                                 f"or needs a configuration change at {t:.0%}")
+            knots.append(result.q)
+        path = SampledPath(np.array(knots))
+        cap = speed / length if length > 1e-9 else math.inf
+        return (path, *scaling_limits(path, self.speed_limits, self.accel_limits, cap))
+
+    def solve(self, pose: Pose, seed: np.ndarray) -> np.ndarray:
+        """IK nearest to ``seed``: try the seed first, then a few standard postures."""
+        position, quat = self.check_pose(pose)
+        first = self.kinematics.solve(position, quat, seed)
+        if first.converged:
+            return first.q
+        heading = math.atan2(position[1], position[0])
+        candidates = []
+        for j3 in (0.0, -0.8, 0.6):
+            for j5 in (math.pi / 2, -math.pi / 2, 0.5):
+                for j4, j6 in ((0.0, 0.0), (math.pi, 0.0), (0.0, math.pi)):
+                    guess = np.array([heading, 0.3, j3, j4, j5, j6])
+                    result = self.kinematics.solve(position, quat, guess)
+                    if result.converged:
+                        candidates.append(result.q)
+            if candidates:
+                break
+        if not candidates:
+            raise RobotError(self._unreachable_message(position, first, ""))
+        return min(candidates, key=lambda q: float(np.sum((q - seed) ** 2)))
+
+    # -- checks ------------------------------------------------------------------
+    def check_joints(self, target: Sequence[float]) -> np.ndarray:
+        try:
+            q = np.asarray(target, dtype=float)
+        except (TypeError, ValueError) as e:
+            raise RobotError(f"joint target must be {len(self.info.joint_names)} numbers, got {target!r}") from e
+        if q.shape != (len(self.info.joint_names),) or not np.all(np.isfinite(q)):
+            raise RobotError(f"joint target must be {len(self.info.joint_names)} finite numbers, got {target!r}")
+        if not self.kinematics.within_limits(q):
+            bad = [
+                f"{name} {math.degrees(v):.1f} deg not in [{math.degrees(lo):.0f}, {math.degrees(hi):.0f}]"
+                for name, v, (lo, hi) in zip(self.info.joint_names, q, self.info.joint_limits, strict=True)
+                if not lo <= v <= hi
+            ]
+            raise RobotError("joint target outside the limits: " + "; ".join(bad))
+        return q
+
+    def check_pose(self, pose: Pose) -> tuple[np.ndarray, np.ndarray]:
+        try:
+            return split(pose)
+        except (TypeError, ValueError) as e:
+            raise RobotError(f"invalid pose: {e}") from e
+
+    def check_tcp_speed(self, velocity: float) -> None:
+        limit = self.info.max_tcp_speed
+        if not (isinstance(velocity, (int, float)) and 0.0 < velocity <= limit):
+            raise RobotError(f"TCP speed must be in (0, {limit}] m/s, got {velocity!r}")
+
+    def _unreachable_message(self, position: np.ndarray, result: Any, where: str) -> str:
+        distance = float(np.linalg.norm(position - self.shoulder))
+        reach = self.reach
+        why = f"{distance:.3f} m from the shoulder, reach {reach:.3f} m" if distance > reach else \
+            f"no solution within the joint limits (residual {result.position_error * 1e3:.2f} mm, " \
+            f"{math.degrees(result.rotation_error):.2f} deg)"
+        place = f" {where}" if where else ""
+        return f"pose {tuple(np.round(position, 4))} unreachable{place}: {why}"
+
+    def _tcp_path_length_rate(self, path: JointPath) -> float:
+        """Largest |dp/ds| of the TCP along a joint-space line (sampled)."""
+        points = [self.kinematics.fk(path.eval(s)[0])[0] for s in np.linspace(0.0, 1.0, 33)]
+        steps = np.linalg.norm(np.diff(np.array(points), axis=0), axis=1)
+        return float(np.max(steps) * 32 * 1.05)
