@@ -230,23 +230,30 @@ class MujocoCell:
 
     def set_brick_pose(self, name: str, pose: Pose) -> None:
         """Teleport a brick (setting up a scene, never during a grasp); wakes it."""
+        self._put_brick(name, pose)
+        mujoco.mj_forward(self.model, self.mjdata)
+
+    def scatter_bricks(self, names: Sequence[str], seed: int,
+                       region: dict[str, list[float]] | None = None,
+                       min_distance: float | None = None) -> dict[str, Pose]:
+        """Put ``names`` at seeded random resting poses on the table; returns them.
+
+        All bricks move at once, so none lands inside another's old place.
+        """
+        types = [self.bricks[n].brick_type for n in names]
+        poses = layout_mod.scatter_poses(self.data, types, seed, region, min_distance)
+        for name, pose in zip(names, poses, strict=True):
+            self._put_brick(name, pose)
+        mujoco.mj_forward(self.model, self.mjdata)
+        return dict(zip(names, poses, strict=True))
+
+    def _put_brick(self, name: str, pose: Pose) -> None:
         adr = self._brick_qadr(name)
         position, quat = split(pose)
         self.mjdata.qpos[adr:adr + 3] = position
         self.mjdata.qpos[adr + 3:adr + 7] = quat
         dof = self.model.jnt_dofadr[self.model.joint(name).id]
         self.mjdata.qvel[dof:dof + 6] = 0.0
-        mujoco.mj_forward(self.model, self.mjdata)
-
-    def scatter_bricks(self, names: Sequence[str], seed: int,
-                       region: dict[str, list[float]] | None = None,
-                       min_distance: float | None = None) -> dict[str, Pose]:
-        """Put ``names`` at seeded random resting poses on the table; returns them."""
-        types = [self.bricks[n].brick_type for n in names]
-        poses = layout_mod.scatter_poses(self.data, types, seed, region, min_distance)
-        for name, pose in zip(names, poses, strict=True):
-            self.set_brick_pose(name, pose)
-        return dict(zip(names, poses, strict=True))
 
     def locations(self) -> dict[str, layout_mod.Location]:
         return layout_mod.locations(self.data)

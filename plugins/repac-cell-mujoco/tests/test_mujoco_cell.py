@@ -234,3 +234,24 @@ def test_grip_holds_mid_closing_then_completes_the_grasp(cell: MujocoCell) -> No
     run_ok(cell, motion)
     assert cell.held_object() == "brick2"
     assert cell.gripper_state().force == pytest.approx(20.0, rel=0.15)
+
+
+def test_seeded_scatter_is_repeatable_and_bricks_rest(cell: MujocoCell) -> None:
+    names = cell.brick_names()[6:]
+    first = cell.scatter_bricks(names, seed=7)
+    assert cell.scatter_bricks(names, seed=8) != first
+    again = cell.scatter_bricks(names, seed=7)
+    assert first == again
+    cell.settle(0.5)
+    for name, pose in again.items():
+        assert np.allclose(cell.brick_pose(name)[:3], pose[:3], atol=1e-4), name
+
+
+def test_each_set_holds_the_bricks_of_its_product(cell: MujocoCell) -> None:
+    products = cell.data.products
+    for name, spec in products["sets"].items():
+        in_set = sorted((b["type"], b["colour"]) for b in spec["bricks"])
+        needed = sorted((b.brick_type, b.colour) for b in cell.product_targets(spec["product"]))
+        assert in_set == needed, name
+    storage = [loc for loc in cell.locations().values() if loc.kind == "storage"]
+    assert {loc.brick_type for loc in storage} == set(cell.data.brick_types)
