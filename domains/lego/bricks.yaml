@@ -14,10 +14,12 @@ types:
     studs: [2, 2]
     half_size: [0.0079, 0.0079, 0.0048]
     mass: 0.0011          # kg (real 2x2: 1.1 g)
+    grip_opening: 0.032   # m: finger opening to approach with (width + 2 x 8 mm)
   brick_2x4:
     studs: [4, 2]         # long axis along the brick's x
     half_size: [0.0159, 0.0079, 0.0048]
     mass: 0.0023          # kg (real 2x4: 2.3 g)
+    grip_opening: 0.032   # squeezed across its 15.8 mm side
 colours:
   red:    [0.79, 0.10, 0.09, 1.0]
   blue:   [0.05, 0.34, 0.75, 1.0]

@@ -32,12 +32,13 @@ class JointSpec:
 
 @dataclass(frozen=True)
 class BrickType:
-    """A brick type: studs (x, y), box half sizes (m) and mass (kg)."""
+    """A brick type: studs (x, y), box half sizes (m), mass (kg), approach opening (m)."""
 
     name: str
     studs: tuple[int, int]
     half_size: tuple[float, float, float]
     mass: float
+    grip_opening: float
 
 
 @dataclass(frozen=True)
@@ -57,7 +58,8 @@ class CellData:
     @property
     def brick_types(self) -> dict[str, BrickType]:
         return {
-            name: BrickType(name, tuple(t["studs"]), tuple(t["half_size"]), float(t["mass"]))
+            name: BrickType(name, tuple(t["studs"]), tuple(t["half_size"]), float(t["mass"]),
+                            float(t["grip_opening"]))
             for name, t in self.bricks["types"].items()
         }
 

@@ -138,8 +138,10 @@ class GripMotion(_CellMotion):
     """Fingers ramping towards a width at a slow, fixed speed, force-limited.
 
     Finished when the fingers reach the width, or close on an object with the
-    requested force, or stall. Closing towards (almost) zero width means "grasp":
-    ending without an object between the pads is reported as a missed grasp.
+    requested force, or stall. Closing on nothing is not an error of the motion:
+    only the caller knows whether an object was expected, so it checks
+    ``gripper_state().holding``. Stalling on something other than a held object
+    (a tray rim, a neighbour brick) and timeouts are errors.
     """
 
     def __init__(self, cell: MujocoCell, width: float, force: float) -> None:
@@ -197,10 +199,7 @@ class GripMotion(_CellMotion):
             cell._command_gripper(width - 2.0 * self.force / cell.gripper_kp)
             self._finish(None)
         elif abs(width - self.width) < 5e-4 and cell._width_ref == self.width:
-            if self._closing and self.width <= 1e-3 and not state.holding:
-                self._finish(f"missed grasp: the fingers closed to {width * 1e3:.1f} mm without an object")
-            else:
-                self._finish(None)
+            self._finish(None)
         elif self._stall_time > 0.25 and cell._width_ref == self.width and not state.holding:
             self._finish(f"gripper stalled at {width * 1e3:.1f} mm instead of {self.width * 1e3:.1f} mm")
         elif self._elapsed > self._timeout:

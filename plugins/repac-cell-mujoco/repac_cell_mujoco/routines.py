@@ -36,7 +36,7 @@ def pick(cell: MujocoCell, name: str, force: float = 20.0, speed: float = CARRY_
     half = cell.data.brick_types[cell.bricks[name].brick_type].half_size
     pad = cell.data.cell["gripper"]["pad"]["half_height"]
     grasp = grasp_pose(cell.brick_pose(name), half, pad, cell.tcp_pose())
-    run_ok(cell, cell.grip(2 * half[1] + 0.016, force))
+    run_ok(cell, cell.grip(cell.data.brick_types[cell.bricks[name].brick_type].grip_opening, force))
     run_ok(cell, cell.move_to_pose(above(grasp, APPROACH), speed))
     run_ok(cell, cell.move_linear(grasp, 0.1))
     run_ok(cell, cell.grip(0.0, force))
@@ -53,7 +53,7 @@ def place(cell: MujocoCell, name: str, target: Pose, force: float = 20.0, speed:
     tcp = place_pose(target, half, pad, cell.tcp_pose())
     run_ok(cell, cell.move_to_pose(above(tcp, APPROACH), speed))
     run_ok(cell, cell.move_linear(tcp, 0.1))
-    run_ok(cell, cell.grip(2 * half[1] + 0.016, force))
+    run_ok(cell, cell.grip(cell.data.brick_types[cell.bricks[name].brick_type].grip_opening, force))
     run_ok(cell, cell.move_linear(above(tcp, APPROACH), 0.2))
 
 

@@ -165,10 +165,23 @@ def test_gripper_keeps_the_brick_when_the_motion_is_abandoned(cell: MujocoCell) 
         cell.move_joints(cell.home, 0.5) and motion.step()
 
 
-def test_closing_on_nothing_is_a_missed_grasp(cell: MujocoCell) -> None:
+def test_closing_on_nothing_holds_nothing(cell: MujocoCell) -> None:
     motion = cell.run(cell.grip(0.0, 20.0))
-    assert motion.error and "missed grasp" in motion.error
+    assert motion.error is None  # whether that is a missed grasp is the skill's call
     assert not cell.gripper_state().holding
+    assert cell.gripper_width() < 1e-3
+
+
+def test_fingers_blocked_by_a_tray_rim_are_an_error(cell: MujocoCell) -> None:
+    from repac_cell_mujoco.grasp import grasp_pose
+
+    half = cell.data.brick_types["brick_2x2"].half_size
+    grasp = grasp_pose(cell.brick_pose("brick2"), half, 0.007, cell.tcp_pose())
+    run_ok(cell, cell.grip(2 * half[1] + 0.016, 20.0))
+    run_ok(cell, cell.move_to_pose(above(grasp, 0.05), 0.5))
+    run_ok(cell, cell.move_linear(grasp, 0.1))
+    motion = cell.run(cell.grip(cell.gripper_stroke, 20.0))  # wide open inside the tray
+    assert motion.error and "stalled" in motion.error
 
 
 def test_camera_frame(cell: MujocoCell) -> None:
