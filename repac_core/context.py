@@ -28,6 +28,16 @@ class SkillContext:
     services: dict[str, Any] = field(default_factory=dict)
     observers: list[Observer] = field(default_factory=list)
 
+    @property
+    def participants(self) -> list[Any]:
+        """Services that take part in every skill's STARTING and COMPLETING.
+
+        A participant has ``starting(skill)`` and ``completing(skill)``; the
+        blackboard (stage 2) and the knowledge base (stage 3) are participants.
+        """
+        return [s for s in self.services.values()
+                if callable(getattr(s, "starting", None)) and callable(getattr(s, "completing", None))]
+
     def create(self, skill_name: str) -> Skill:
         """A fresh instance of the named skill sharing this context."""
         if self.factory is None:

@@ -72,3 +72,16 @@ class ConfigError(RepacError):
 
 class RobotError(RepacError):
     """A robot refused a command before moving (unreachable, out of limits...)."""
+
+
+class BlackboardError(RepacError):
+    """A blackboard operation was refused or a blackboard file is unusable; nothing changed."""
+
+
+class UnknownObjectError(BlackboardError):
+    """No object of that id is on the blackboard."""
+
+    def __init__(self, object_id: str, known: list[str]) -> None:
+        self.object_id = object_id
+        hint = ", ".join(sorted(known)[:10]) + (" ..." if len(known) > 10 else "")
+        super().__init__(f"unknown object {object_id!r} (on the blackboard: {hint or 'none'})")

@@ -6,8 +6,12 @@ signature is reported against that plugin's distribution while the rest load.
 
 from __future__ import annotations
 
+import functools
 import importlib.metadata as metadata
+import operator
 import os
+import re
+import types
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from types import ModuleType
@@ -43,15 +47,28 @@ class PluginFailure:
     reason: str
 
 
+#: What pluggy can take as a hook implementation when it is a module attribute.
+_HOOKABLE = (types.FunctionType, types.MethodType, staticmethod, classmethod)
+
+
+class _PluginManager(pluggy.PluginManager):
+    def parse_hookimpl_opts(self, plugin: object, name: str) -> pluggy.HookimplOpts | None:
+        # pluggy looks at every attribute of a plugin with inspect.getattr_static (some us each);
+        # most names in a plugin module are its imports, which can never be hooks.
+        if isinstance(plugin, types.ModuleType) and not isinstance(plugin.__dict__.get(name), _HOOKABLE):
+            return None
+        return super().parse_hookimpl_opts(plugin, name)
+
+
 def make_plugin_manager() -> pluggy.PluginManager:
     """A fresh plugin manager knowing repac's hookspecs (no plugins loaded yet)."""
-    manager = pluggy.PluginManager("repac")
+    manager = _PluginManager("repac")
     manager.add_hookspecs(hookspecs)
     return manager
 
 
-def _core_requirement(dist: metadata.Distribution) -> str:
-    for requirement in dist.requires or ():
+def _core_requirement(requires: Iterable[str]) -> str:
+    for requirement in requires:
         head = requirement.split(";")[0].strip()
         name = head.split("[")[0]
         for sep in "<>=!~ (":
@@ -64,16 +81,44 @@ def _core_requirement(dist: metadata.Distribution) -> str:
 def discover(group: str = ENTRY_POINT_GROUP) -> Iterable[tuple[metadata.EntryPoint, PluginInfo]]:
     """Every entry point of ``group`` with the distribution that declares it."""
     disabled = {n.strip() for n in os.environ.get(DISABLE_ENV, "").split(",") if n.strip()}
-    seen: set[str] = set()
+    # entry_points() reads only each distribution's entry_points.txt, and keeps the first
+    # copy of a distribution found twice; METADATA (slow to parse) is read once, and only
+    # for the distributions that have a plugin.
+    found = [(ep, _plugin_info(ep)) for ep in metadata.entry_points(group=group) if ep.name not in disabled]
     # Sorted by distribution name, so that which of two clashing plugins wins never
     # depends on the order the file system lists them in.
-    for dist in sorted(metadata.distributions(), key=lambda d: (d.metadata["Name"] or "").lower()):
-        dist_name = dist.metadata["Name"] or "?"
-        for ep in dist.entry_points:
-            if ep.group != group or ep.name in disabled or (dist_name, ep.name) in seen:
-                continue
-            seen.add((dist_name, ep.name))
-            yield ep, PluginInfo(ep.name, dist_name, dist.version, _core_requirement(dist))
+    found.sort(key=lambda item: item[1].distribution.lower())
+    return found
+
+
+def _plugin_info(ep: metadata.EntryPoint) -> PluginInfo:
+    dist = ep.dist
+    name, version, requires = _headers(dist)
+    if requires is None:  # none declared, or an egg-info that keeps them in requires.txt
+        requires = dist.requires or ()
+    return PluginInfo(ep.name, name or "?", version or "", _core_requirement(requires))
+
+
+def _headers(dist: metadata.Distribution) -> tuple[str | None, str | None, list[str] | None]:
+    """Name, Version and Requires-Dist from the header of the core metadata.
+
+    ``dist.metadata`` runs the whole file through the email parser (some 40 us a
+    distribution); these three fields are single-line headers, read here line by line.
+    """
+    text = dist.read_text("METADATA") or dist.read_text("PKG-INFO") or ""
+    name = version = requires = None
+    for line in text.splitlines():
+        if not line:  # the end of the header
+            break
+        key, _, value = line.partition(":")
+        key, value = key.lower(), value.strip()
+        if key == "name":
+            name = value
+        elif key == "version":
+            version = value
+        elif key == "requires-dist":
+            requires = [*(requires or ()), value]
+    return name, version, requires
 
 
 def load_plugins(manager: pluggy.PluginManager, builtins: Iterable[ModuleType] = (),
@@ -129,15 +174,48 @@ def check_core_version(info: PluginInfo) -> str | None:
     """Why the installed core does not satisfy the plugin's requirement, or None."""
     if not info.requires_core:
         return None
+    return _core_problem(info.requires_core, BUILTIN.version)
+
+
+_RELEASE = re.compile(r"\d+(\.\d+)*")
+_PLAIN_CLAUSE = re.compile(r"\s*(>=|<=|==|!=|<|>)\s*(\d+(?:\.\d+)*)\s*")
+_COMPARE = {">=": operator.ge, "<=": operator.le, "==": operator.eq, "!=": operator.ne,
+            "<": operator.lt, ">": operator.gt}
+
+
+def _plain_release_allows(requirement: str, version: str) -> bool | None:
+    """Whether a plain release satisfies plain-release clauses, or None for packaging to decide.
+
+    For such clauses, and a version without pre-, post-, dev- or local parts, PEP 440
+    comparison is comparison of the zero-padded release tuples; this spares start-up
+    the import of packaging.specifiers (about 4 ms).
+    """
+    clauses = [_PLAIN_CLAUSE.fullmatch(c) for c in requirement.split(",")]
+    if not _RELEASE.fullmatch(version) or not all(clauses):
+        return None
+    width = max(len(c[2].split(".")) for c in clauses) + len(version.split("."))
+    have = _release(version, width)
+    return all(_COMPARE[c[1]](have, _release(c[2], width)) for c in clauses)
+
+
+def _release(text: str, width: int) -> tuple[int, ...]:
+    parts = [int(p) for p in text.split(".")]
+    return tuple(parts + [0] * (width - len(parts)))
+
+
+@functools.cache
+def _core_problem(requirement: str, version: str) -> str | None:
+    allowed = _plain_release_allows(requirement, version) if version else None
+    if allowed is not None:
+        return None if allowed else f"needs repac{requirement}, installed is {version}"
     from packaging.specifiers import InvalidSpecifier, SpecifierSet
 
-    version = core_version()
     try:
-        specifier = SpecifierSet(info.requires_core)
+        specifier = SpecifierSet(requirement)
     except InvalidSpecifier:
-        return f"invalid repac requirement {info.requires_core!r}"
+        return f"invalid repac requirement {requirement!r}"
     if version and not specifier.contains(version, prereleases=True):
-        return f"needs repac{info.requires_core}, installed is {version}"
+        return f"needs repac{requirement}, installed is {version}"
     return None
 
 

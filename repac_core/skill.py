@@ -53,6 +53,11 @@ class Skill:
         self.parameters: dict[str, Any] = {}
         self.results: dict[str, Any] = {}
         self.error: str | None = None
+        #: Object parameters read from the blackboard at STARTING, by object name.
+        self.objects: dict[str, dict[str, Any]] = {}
+        #: Object results to write back at COMPLETING, by object name.
+        self.object_results: dict[str, dict[str, Any]] = {}
+        self._prepared = False
         self._state = State.IDLE
         self._lock = threading.Condition(threading.RLock())
         self._drive = threading.Lock()
@@ -90,7 +95,7 @@ class Skill:
             if self._state is not State.IDLE:
                 raise TransitionError(self.name, self._state.value, Command.START.value)
             self.parameters = self.description.bind(parameters)
-            self.results, self.error = {}, None
+            self.results, self.error, self._prepared = {}, None, False
             self._move(State.STARTING, "start")
 
     def hold(self) -> None:
@@ -132,9 +137,13 @@ class Skill:
             if name is None:
                 return state
             try:
+                if state is State.STARTING and not self._prepared:
+                    self._prepare()
                 done = getattr(self, name)()
                 if done is not False and state is State.COMPLETING:
                     self._check_results()
+                    for participant in reversed(self.context.participants):
+                        participant.completing(self)
             except Exception as error:  # a routine failed: the table says abort
                 self._fail(state, error)
                 return self._state
@@ -188,6 +197,17 @@ class Skill:
         results = self.reset()
         self.spin()
         return results
+
+    def _prepare(self) -> None:
+        """First STARTING cycle: let the blackboard and KB read or check what they need."""
+        self._prepared = True
+        participants = self.context.participants
+        if self.description.objects and not participants:
+            names = ", ".join(o.name for o in self.description.objects)
+            raise RepacError(f"skill {self.name!r} acts on objects ({names}) and needs a blackboard: "
+                             "configure expansion stage 2 or higher")
+        for participant in participants:
+            participant.starting(self)
 
     def _check_results(self) -> None:
         for result in self.description.results:

@@ -59,9 +59,10 @@ def test_an_unknown_robot_or_component_is_named_with_file_and_key(tmp_path):
     with pytest.raises(ConfigError) as caught:
         Application.from_file(path, manager=manager_with())
     assert str(caught.value).startswith(f"{path}: robot.name: unknown robot 'ur5'")
-    path.write_text("[application]\nstage = 2\n[components.blackboard]\n")
-    with pytest.raises(ConfigError, match="components.blackboard: unknown component 'blackboard'"):
+    path.write_text("[application]\nstage = 2\n[components.blackboard]\npath = 3\n")
+    with pytest.raises(ConfigError) as caught:
         Application.from_file(path, manager=manager_with())
+    assert str(caught.value).startswith(f"{path}: components.blackboard: ") and "path: must be a file path" in str(caught.value)
 
 
 def test_the_robot_factory_gets_the_robot_table(tmp_path):

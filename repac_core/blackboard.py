@@ -1,0 +1,343 @@
+"""The skills blackboard: object-centred shared memory of the robot's world (stage 2).
+
+Objects have an id, a type and parameters (pose, brick type, colour, state...).
+Skills read them at STARTING and write them at COMPLETING; other parts (the
+knowledge base, notebook views) subscribe to the changes. Every write is a
+transaction: all of its changes apply or none do, and subscribers hear of them
+once, after they apply. With a store attached (:meth:`Blackboard.open`) every
+transaction is also written through to a SQLite file, so nothing committed is
+lost when the process dies.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+from collections.abc import Callable, Iterator, Mapping
+from dataclasses import dataclass
+from enum import Enum
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+from .errors import BlackboardError, UnknownObjectError
+
+
+def _freeze(value: Any) -> Any:
+    """Lists become tuples so that a stored value cannot change behind our back."""
+    if isinstance(value, list | tuple):
+        return tuple(_freeze(v) for v in value)
+    if isinstance(value, dict):
+        return MappingProxyType({k: _freeze(v) for k, v in value.items()})
+    return value
+
+
+def _thaw(value: Any) -> Any:
+    if isinstance(value, tuple):
+        return [_thaw(v) for v in value]
+    if isinstance(value, Mapping):
+        return {k: _thaw(v) for k, v in value.items()}
+    return value
+
+
+@dataclass(frozen=True)
+class WorldObject:
+    """One object on the blackboard. Immutable: updates make a new one."""
+
+    id: str
+    type: str
+    parameters: Mapping[str, Any]
+
+    def __getitem__(self, name: str) -> Any:
+        return self.parameters[name]
+
+    def get(self, name: str, default: Any = None) -> Any:
+        return self.parameters.get(name, default)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"id": self.id, "type": self.type, "parameters": _thaw(self.parameters)}
+
+
+def _make(object_id: str, object_type: str, parameters: Mapping[str, Any]) -> WorldObject:
+    return WorldObject(object_id, object_type, MappingProxyType({k: _freeze(v) for k, v in parameters.items()}))
+
+
+class ChangeKind(str, Enum):
+    ADDED = "added"
+    UPDATED = "updated"
+    REMOVED = "removed"
+
+
+@dataclass(frozen=True)
+class Change:
+    """What one transaction did to one object (``before`` / ``after`` None when absent)."""
+
+    kind: ChangeKind
+    id: str
+    before: WorldObject | None
+    after: WorldObject | None
+
+    @property
+    def object(self) -> WorldObject:
+        return self.after or self.before  # type: ignore[return-value]
+
+
+Subscriber = Callable[[list[Change]], None]
+
+
+class Transaction:
+    """Changes staged against a view of the blackboard, applied together on commit."""
+
+    def __init__(self, board: Blackboard) -> None:
+        self._board = board
+        self._staged: dict[str, WorldObject | None] = {}
+        self._order: list[str] = []
+
+    def _current(self, object_id: str) -> WorldObject | None:
+        if object_id in self._staged:
+            return self._staged[object_id]
+        return self._board._objects.get(object_id)
+
+    def _stage(self, object_id: str, value: WorldObject | None) -> None:
+        if object_id not in self._staged:
+            self._order.append(object_id)
+        self._staged[object_id] = value
+
+    def add(self, object_id: str, object_type: str, **parameters: Any) -> WorldObject:
+        if not isinstance(object_id, str) or not object_id:
+            raise BlackboardError(f"object id must be a non-empty string, got {object_id!r}")
+        if not isinstance(object_type, str) or not object_type:
+            raise BlackboardError(f"object {object_id!r}: type must be a non-empty string")
+        if self._current(object_id) is not None:
+            raise BlackboardError(f"object {object_id!r} is already on the blackboard")
+        _check_json(object_id, parameters)
+        obj = _make(object_id, object_type, parameters)
+        self._stage(object_id, obj)
+        return obj
+
+    def update(self, object_id: str, **parameters: Any) -> WorldObject:
+        current = self._current(object_id)
+        if current is None:
+            raise self._board._unknown(object_id)
+        _check_json(object_id, parameters)
+        obj = _make(object_id, current.type, {**current.parameters, **parameters})
+        self._stage(object_id, obj)
+        return obj
+
+    def remove(self, object_id: str) -> None:
+        if self._current(object_id) is None:
+            raise self._board._unknown(object_id)
+        self._stage(object_id, None)
+
+    def changes(self) -> list[Change]:
+        changes = []
+        for object_id in self._order:
+            before, after = self._board._objects.get(object_id), self._staged[object_id]
+            if before is None and after is None:
+                continue
+            kind = ChangeKind.ADDED if before is None else ChangeKind.REMOVED if after is None else ChangeKind.UPDATED
+            changes.append(Change(kind, object_id, before, after))
+        return changes
+
+
+def _check_json(object_id: str, parameters: Mapping[str, Any]) -> None:
+    try:
+        json.dumps(_thaw(parameters))
+    except (TypeError, ValueError) as error:
+        raise BlackboardError(f"object {object_id!r}: parameters must be JSON data: {error}") from error
+
+
+class Blackboard:
+    """Objects by id, with a type index, transactions and change notifications.
+
+    Thread-safe: one lock guards the objects; subscribers are called after the
+    lock is released, in commit order.
+    """
+
+    def __init__(self) -> None:
+        self._objects: dict[str, WorldObject] = {}
+        self._by_type: dict[str, dict[str, None]] = {}
+        self._subscribers: list[Subscriber] = []
+        self._lock = threading.RLock()
+        self._notify = threading.Lock()
+        self._store: Any = None
+
+    # -- reading -----------------------------------------------------------------
+    def __len__(self) -> int:
+        return len(self._objects)
+
+    def __contains__(self, object_id: object) -> bool:
+        return object_id in self._objects
+
+    def __iter__(self) -> Iterator[WorldObject]:
+        return iter(list(self._objects.values()))
+
+    def get(self, object_id: str) -> WorldObject:
+        """The object, or :class:`UnknownObjectError` naming it."""
+        obj = self._objects.get(object_id)
+        if obj is None:
+            raise self._unknown(object_id)
+        return obj
+
+    def find(self, object_id: str) -> WorldObject | None:
+        return self._objects.get(object_id)
+
+    def query(self, type: str | None = None, where: Callable[[WorldObject], bool] | None = None,
+              **equals: Any) -> list[WorldObject]:
+        """Objects of ``type`` (all if None) whose parameters equal ``equals`` and pass ``where``.
+
+        ``query("brick", brick_type="2x2", assembled=False)``; results keep insertion order.
+        """
+        with self._lock:
+            if type is None:
+                candidates = list(self._objects.values())
+            else:
+                candidates = [self._objects[i] for i in self._by_type.get(type, ())]
+        if equals:
+            frozen = {k: _freeze(v) for k, v in equals.items()}
+            missing = object()
+            candidates = [o for o in candidates
+                          if all(o.parameters.get(k, missing) == v for k, v in frozen.items())]
+        if where is not None:
+            candidates = [o for o in candidates if where(o)]
+        return candidates
+
+    def types(self) -> list[str]:
+        return [t for t, ids in self._by_type.items() if ids]
+
+    def _unknown(self, object_id: str) -> UnknownObjectError:
+        return UnknownObjectError(object_id, list(self._objects))
+
+    # -- writing -----------------------------------------------------------------
+    def transaction(self) -> _Commit:
+        """``with board.transaction() as tx: tx.add(...); tx.update(...)`` -- all or nothing."""
+        return _Commit(self)
+
+    def add(self, object_id: str, object_type: str, **parameters: Any) -> WorldObject:
+        with self.transaction() as tx:
+            return tx.add(object_id, object_type, **parameters)
+
+    def update(self, object_id: str, **parameters: Any) -> WorldObject:
+        with self.transaction() as tx:
+            return tx.update(object_id, **parameters)
+
+    def remove(self, object_id: str) -> None:
+        with self.transaction() as tx:
+            tx.remove(object_id)
+
+    def clear(self) -> None:
+        """Remove every object (in one transaction)."""
+        with self.transaction() as tx:
+            for object_id in list(self._objects):
+                tx.remove(object_id)
+
+    def _apply(self, changes: list[Change]) -> None:
+        if self._store is not None:
+            self._store.write(changes)  # raises before anything changes in memory
+        for change in changes:
+            if change.after is None:
+                del self._objects[change.id]
+                self._by_type[change.before.type].pop(change.id, None)  # type: ignore[union-attr]
+            else:
+                self._objects[change.id] = change.after
+                self._by_type.setdefault(change.after.type, {})[change.id] = None
+
+    # -- observing -----------------------------------------------------------------
+    def subscribe(self, subscriber: Subscriber) -> Callable[[], None]:
+        """Call ``subscriber(changes)`` after every commit; returns an unsubscribe function."""
+        self._subscribers.append(subscriber)
+        return lambda: self._subscribers.remove(subscriber)
+
+    # -- persistence -------------------------------------------------------------------
+    @classmethod
+    def open(cls, path: str | Path) -> Blackboard:
+        """A blackboard backed by the SQLite file ``path``: loaded from it if it exists,
+        and every later transaction written through to it."""
+        from .blackboard_store import SqliteStore
+
+        board = cls()
+        store = SqliteStore(Path(path))
+        for obj in store.read():
+            board._objects[obj.id] = obj
+            board._by_type.setdefault(obj.type, {})[obj.id] = None
+        board._store = store
+        return board
+
+    @property
+    def path(self) -> Path | None:
+        return self._store.path if self._store is not None else None
+
+    def save(self, path: str | Path) -> None:
+        """Write a snapshot to the SQLite file ``path``, replacing what it held, atomically."""
+        from .blackboard_store import SqliteStore
+
+        with self._lock:
+            objects = list(self._objects.values())
+        SqliteStore(Path(path)).replace(objects)
+
+    @classmethod
+    def load(cls, path: str | Path) -> Blackboard:
+        """A blackboard holding a snapshot read from ``path`` (not written through)."""
+        from .blackboard_store import SqliteStore
+
+        path = Path(path)
+        if not path.exists():
+            raise BlackboardError(f"{path}: no blackboard file")
+        board = cls()
+        with board.transaction() as tx:
+            for obj in SqliteStore(path).read():
+                tx.add(obj.id, obj.type, **obj.parameters)
+        return board
+
+    def close(self) -> None:
+        if self._store is not None:
+            self._store.close()
+            self._store = None
+
+    def to_json(self) -> str:
+        """All objects as JSON, for people (``import_json`` reads it back)."""
+        return json.dumps({"objects": [o.to_dict() for o in self]}, indent=2)
+
+    def import_json(self, text: str, source: str = "<json>") -> None:
+        """Add the objects of a ``to_json`` document (one transaction; errors name the source)."""
+        try:
+            data = json.loads(text)
+            items = data["objects"]
+            with self.transaction() as tx:
+                for index, item in enumerate(items):
+                    try:
+                        tx.add(item["id"], item["type"], **item.get("parameters", {}))
+                    except (KeyError, TypeError, BlackboardError) as error:
+                        raise BlackboardError(f"{source}: objects[{index}]: {error}") from error
+        except (ValueError, KeyError, TypeError) as error:
+            raise BlackboardError(f"{source}: not a blackboard JSON document: {error}") from error
+
+
+class _Commit:
+    """Context manager that applies a transaction atomically on a clean exit."""
+
+    def __init__(self, board: Blackboard) -> None:
+        self.board = board
+
+    def __enter__(self) -> Transaction:
+        self.board._lock.acquire()
+        self.tx = Transaction(self.board)
+        return self.tx
+
+    def __exit__(self, kind: Any, error: Any, traceback: Any) -> None:
+        board = self.board
+        changes: list[Change] = []
+        try:
+            if kind is None:
+                changes = self.tx.changes()
+                if changes:
+                    board._apply(changes)
+        finally:
+            board._notify.acquire()  # keep notification order = commit order
+            board._lock.release()
+        try:
+            if changes:
+                for subscriber in list(board._subscribers):
+                    subscriber(changes)
+        finally:
+            board._notify.release()
