@@ -17,11 +17,13 @@ from .task import Progress, Task, TaskController
 class Application:
     """Wires a configuration to the skills manager, the robot and the controllers.
 
-    ``strict=True`` refuses to start when any plugin failed to load.
+    ``robot`` and ``services`` given here are used instead of building the configured
+    ones (a notebook's own blackboard, say). ``strict=True`` refuses to start when
+    any plugin failed to load.
     """
 
     def __init__(self, config: AppConfig | None = None, *, manager: SkillsManager | None = None,
-                 robot: Any = None, strict: bool = False,
+                 robot: Any = None, services: dict[str, Any] | None = None, strict: bool = False,
                  on_progress: Callable[[Progress], None] | None = None) -> None:
         self.config = config or AppConfig()
         self.manager = manager or SkillsManager()
@@ -32,8 +34,12 @@ class Application:
         if robot is None and self.config.robot:
             robot = self._build("robot.name", self.manager.make_robot, self.config.robot, self.config.robot_config)
         self.robot = robot
-        services = {name: self._build(f"components.{name}", self.manager.make_service, name, settings)
+        given = dict(services or {})
+        services = {name: given.pop(name) if name in given else
+                    self._build(f"components.{name}", self.manager.make_service, name, settings)
                     for name, settings in self.config.components.items()}
+        services.update(given)
+        self.services = services
         self.context = self.manager.context(robot=robot, services=services)
         hook = self.manager.plugin_manager.hook
         self.tasks = TaskController(self.manager.create, self.context, on_progress)
@@ -73,7 +79,12 @@ class Application:
         return task
 
     def close(self) -> None:
+        """Finish queued tasks, then close the services and the robot."""
         self.controller.shutdown()
+        for service in self.services.values():
+            close = getattr(service, "close", None)
+            if callable(close):
+                close()
         close = getattr(self.robot, "close", None)
         if callable(close):
             close()
