@@ -15,11 +15,17 @@ types:
     half_size: [0.0079, 0.0079, 0.0048]
     mass: 0.0011          # kg (real 2x2: 1.1 g)
     grip_opening: 0.032   # m: finger opening to approach with (width + 2 x 8 mm)
+    # m: opening of the stage-1 plans, which squeeze twice (90 deg apart) to
+    # centre a brick lying up to 5 mm / 10 deg off: 15.8 mm + 2 x 5 mm + 2 x 5 mm.
+    centring_opening: 0.036
   brick_2x4:
     studs: [4, 2]         # long axis along the brick's x
     half_size: [0.0159, 0.0079, 0.0048]
     mass: 0.0023          # kg (real 2x4: 2.3 g)
     grip_opening: 0.032   # squeezed across its 15.8 mm side
+    # squeezed along its 31.8 mm side too (centring): 31.8 + 2 x 5 + 2 x 3 mm,
+    # narrow enough that the pads (5 mm thick) miss the next compartment's brick.
+    centring_opening: 0.048
 colours:
   red:    [0.79, 0.10, 0.09, 1.0]
   blue:   [0.05, 0.34, 0.75, 1.0]

@@ -25,6 +25,12 @@ trays:
     grid: [3, 2]
     pitch: [0.045, 0.05]
     set: bridge_set
+  - name: tray_c
+    pos: [0.215, -0.40]
+    yaw_deg: 0
+    grid: [3, 2]
+    pitch: [0.06, 0.05]   # wider along x: three 2x4 end to end, squeezed along their length
+    set: pyramid_set
 tray_geometry:
   floor_thickness: 0.003
   rim_height: 0.006
