@@ -14,7 +14,7 @@ from __future__ import annotations
 import json
 import threading
 from collections.abc import Callable, Iterator, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import Enum
 from pathlib import Path
 from types import MappingProxyType
@@ -40,6 +40,17 @@ def _thaw(value: Any) -> Any:
     return value
 
 
+def _encode(values: Mapping[str, Any]) -> str:
+    """Parameters as JSON text (tuples become lists); raises TypeError for non-JSON data."""
+    return json.dumps(values, default=_json_default)
+
+
+def _json_default(value: Any) -> Any:
+    if isinstance(value, MappingProxyType):
+        return dict(value)
+    raise TypeError(f"{type(value).__name__} is not JSON data")
+
+
 @dataclass(frozen=True)
 class WorldObject:
     """One object on the blackboard. Immutable: updates make a new one."""
@@ -47,6 +58,7 @@ class WorldObject:
     id: str
     type: str
     parameters: Mapping[str, Any]
+    _values: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
     def __getitem__(self, name: str) -> Any:
         return self.parameters[name]
@@ -59,7 +71,8 @@ class WorldObject:
 
 
 def _make(object_id: str, object_type: str, parameters: Mapping[str, Any]) -> WorldObject:
-    return WorldObject(object_id, object_type, MappingProxyType({k: _freeze(v) for k, v in parameters.items()}))
+    values = {k: _freeze(v) for k, v in parameters.items()}
+    return WorldObject(object_id, object_type, MappingProxyType(values), values)
 
 
 class ChangeKind(str, Enum):
@@ -76,6 +89,7 @@ class Change:
     id: str
     before: WorldObject | None
     after: WorldObject | None
+    encoded: str = field(default="", repr=False, compare=False)  # ``after``'s parameters as JSON
 
     @property
     def object(self) -> WorldObject:
@@ -110,7 +124,6 @@ class Transaction:
             raise BlackboardError(f"object {object_id!r}: type must be a non-empty string")
         if self._current(object_id) is not None:
             raise BlackboardError(f"object {object_id!r} is already on the blackboard")
-        _check_json(object_id, parameters)
         obj = _make(object_id, object_type, parameters)
         self._stage(object_id, obj)
         return obj
@@ -119,8 +132,7 @@ class Transaction:
         current = self._current(object_id)
         if current is None:
             raise self._board._unknown(object_id)
-        _check_json(object_id, parameters)
-        obj = _make(object_id, current.type, {**current.parameters, **parameters})
+        obj = _make(object_id, current.type, {**current._values, **parameters})
         self._stage(object_id, obj)
         return obj
 
@@ -136,13 +148,14 @@ class Transaction:
             if before is None and after is None:
                 continue
             kind = ChangeKind.ADDED if before is None else ChangeKind.REMOVED if after is None else ChangeKind.UPDATED
-            changes.append(Change(kind, object_id, before, after))
+            encoded = _checked_json(object_id, after._values) if after is not None else ""
+            changes.append(Change(kind, object_id, before, after, encoded))
         return changes
 
 
-def _check_json(object_id: str, parameters: Mapping[str, Any]) -> None:
+def _checked_json(object_id: str, values: Mapping[str, Any]) -> str:
     try:
-        json.dumps(_thaw(parameters))
+        return _encode(values)
     except (TypeError, ValueError) as error:
         raise BlackboardError(f"object {object_id!r}: parameters must be JSON data: {error}") from error
 
@@ -193,11 +206,10 @@ class Blackboard:
                 candidates = list(self._objects.values())
             else:
                 candidates = [self._objects[i] for i in self._by_type.get(type, ())]
-        if equals:
-            frozen = {k: _freeze(v) for k, v in equals.items()}
-            missing = object()
-            candidates = [o for o in candidates
-                          if all(o.parameters.get(k, missing) == v for k, v in frozen.items())]
+        missing = object()
+        for key, value in equals.items():  # one pass per condition: each pass narrows the next
+            value = _freeze(value)
+            candidates = [o for o in candidates if o._values.get(key, missing) == value]
         if where is not None:
             candidates = [o for o in candidates if where(o)]
         return candidates

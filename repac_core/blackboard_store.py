@@ -9,14 +9,14 @@ from __future__ import annotations
 import json
 import sqlite3
 import threading
-from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
-from .blackboard import Change, WorldObject, _make, _thaw
+from .blackboard import Change, WorldObject, _encode, _make
 from .errors import BlackboardError
 
 SCHEMA_VERSION = "1"
+_INSERT = "INSERT INTO objects (id, type, parameters, seq) VALUES (?, ?, ?, ?)"
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS repac_meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
 CREATE TABLE IF NOT EXISTS objects (
@@ -64,30 +64,24 @@ class SqliteStore:
         except (sqlite3.DatabaseError, ValueError) as error:
             raise BlackboardError(f"{self.path}: cannot read the blackboard ({error})") from error
 
-    def _rows(self, objects: Iterable[WorldObject]) -> list[tuple[Any, ...]]:
-        rows = []
-        for obj in objects:
-            self._seq += 1
-            rows.append((obj.id, obj.type, json.dumps(_thaw(obj.parameters)), self._seq))
-        return rows
+    def _row(self, obj: WorldObject, encoded: str = "") -> tuple[Any, ...]:
+        self._seq += 1
+        return obj.id, obj.type, encoded or _encode(obj._values), self._seq
 
     def write(self, changes: list[Change]) -> None:
         """Apply one transaction's changes in one SQLite transaction."""
-        removed = [(c.id,) for c in changes if c.after is None]
-        added = [c.after for c in changes if c.before is None and c.after is not None]
-        updated = [c.after for c in changes if c.before is not None and c.after is not None]
+        db = self._db
         with self._lock:
             try:
-                self._db.execute("BEGIN IMMEDIATE")
-                if removed:
-                    self._db.executemany("DELETE FROM objects WHERE id = ?", removed)
-                if added:
-                    self._db.executemany("INSERT INTO objects (id, type, parameters, seq) VALUES (?, ?, ?, ?)",
-                                         self._rows(added))
-                if updated:
-                    self._db.executemany("UPDATE objects SET parameters = ? WHERE id = ?",
-                                         [(json.dumps(_thaw(o.parameters)), o.id) for o in updated])
-                self._db.execute("COMMIT")
+                db.execute("BEGIN IMMEDIATE")
+                for change in changes:
+                    if change.after is None:
+                        db.execute("DELETE FROM objects WHERE id = ?", (change.id,))
+                    elif change.before is None:
+                        db.execute(_INSERT, self._row(change.after, change.encoded))
+                    else:
+                        db.execute("UPDATE objects SET parameters = ? WHERE id = ?", (change.encoded, change.id))
+                db.execute("COMMIT")
             except sqlite3.Error as error:
                 self._db.execute("ROLLBACK") if self._db.in_transaction else None
                 raise BlackboardError(f"{self.path}: write failed, nothing changed ({error})") from error
@@ -99,8 +93,7 @@ class SqliteStore:
                 self._db.execute("BEGIN IMMEDIATE")
                 self._db.execute("DELETE FROM objects")
                 self._seq = 0
-                self._db.executemany("INSERT INTO objects (id, type, parameters, seq) VALUES (?, ?, ?, ?)",
-                                     self._rows(objects))
+                self._db.executemany(_INSERT, [self._row(obj) for obj in objects])
                 self._db.execute("COMMIT")
             except sqlite3.Error as error:
                 self._db.execute("ROLLBACK") if self._db.in_transaction else None
