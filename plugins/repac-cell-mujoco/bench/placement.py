@@ -37,7 +37,7 @@ def run_seed(seed: int, speed: float) -> tuple[list[tuple[str, float, float]], f
         for name, spec in zip(names, cell.product_targets(product), strict=True):
             targets[name] = spec.pose
     slots = [loc for loc in cell.locations().values() if loc.kind == "storage"]
-    for name in cell.brick_names()[6:]:
+    for name in cell.loose_brick_names():
         kind = cell.bricks[name].brick_type
         slot = next(s for s in slots if s.brick_type == kind)
         slots.remove(slot)

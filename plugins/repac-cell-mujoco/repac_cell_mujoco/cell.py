@@ -223,6 +223,11 @@ class MujocoCell:
     def brick_names(self) -> list[str]:
         return list(self.bricks)
 
+    def loose_brick_names(self) -> list[str]:
+        """The bricks that start loose on the table (after those in the trays)."""
+        count = sum(int(b["count"]) for b in self.data.layout["loose"]["bricks"])
+        return list(self.bricks)[len(self.bricks) - count:]
+
     def brick_pose(self, name: str) -> Pose:
         """True pose of a brick (ground truth, not for skills)."""
         adr = self._brick_qadr(name)

@@ -17,7 +17,7 @@ from repac_cell_mujoco.routines import pick, place, placement_error, run_ok
 def test_cell_builds_and_bricks_rest(cell: MujocoCell) -> None:
     assert isinstance(cell, Robot)
     assert cell.info.joint_names == ("j1", "j2", "j3", "j4", "j5", "j6")
-    assert len(cell.brick_names()) == 10
+    assert len(cell.brick_names()) == 14  # 3 trays (3 + 3 + 4) and 4 loose
     before = {n: cell.brick_pose(n) for n in cell.brick_names()}
     cell.settle(0.5)
     for name, pose in before.items():
@@ -188,7 +188,7 @@ def test_camera_frame(cell: MujocoCell) -> None:
     run_ok(cell, cell.move_joints(cell.camera_clear, 1.0))
     frame = cell.capture("overhead")
     # Every loose brick is seen: its top is 9.6 mm nearer than the table.
-    for name in cell.brick_names()[6:]:
+    for name in cell.loose_brick_names():
         x, y, z = (np.array(cell.brick_pose(name)[:3]) - np.array(frame.camera_pose[:3])) * [1, -1, -1]
         u, v = frame.intrinsics[0] * x / z + frame.intrinsics[2], frame.intrinsics[1] * y / z + frame.intrinsics[3]
         assert float(frame.depth[round(v), round(u)]) == pytest.approx(z - 0.0048, abs=1.5e-3), name
@@ -250,7 +250,7 @@ def test_grip_holds_mid_closing_then_completes_the_grasp(cell: MujocoCell) -> No
 
 
 def test_seeded_scatter_is_repeatable_and_bricks_rest(cell: MujocoCell) -> None:
-    names = cell.brick_names()[6:]
+    names = cell.loose_brick_names()
     first = cell.scatter_bricks(names, seed=7)
     assert cell.scatter_bricks(names, seed=8) != first
     again = cell.scatter_bricks(names, seed=7)

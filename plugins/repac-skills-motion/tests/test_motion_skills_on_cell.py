@@ -1,0 +1,223 @@
+"""The motion skills on the real simulated cell, run by the installed skills manager
+and the application's task controller (no mocks: MuJoCo physics throughout).
+
+What "keeps position while HELD" means here: the cell's time advances only while
+somebody steps it, and nobody steps a HELD skill, so the world is frozen while
+HELD. What is meaningful to check is (a) the braking stayed within the joint
+limits, (b) frozen means frozen (no simulated time passes), and (c) letting time
+pass on purpose (``cell.settle``) leaves the TCP where the hold stopped it: the
+servos hold the last setpoint.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import math  # noqa: E402
+import threading  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+from typing import Any  # noqa: E402
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+from repac_core import SkillsManager, State  # noqa: E402
+from repac_core.app import Application  # noqa: E402
+from repac_core.task import Task, TaskStatus  # noqa: E402
+
+cell_mod = pytest.importorskip("repac_cell_mujoco.cell")
+from repac_cell_mujoco.grasp import above, grasp_pose  # noqa: E402
+from repac_cell_mujoco.poses import angle_between  # noqa: E402
+
+DATA = Path(__file__).resolve().parents[3] / "domains" / "lego"
+DOWN = (0.0, 1.0, 0.0, 0.0)  # tool pointing down, closing along world x
+
+
+class RecordingCell(cell_mod.MujocoCell):
+    """The real cell, keeping the arm's servo setpoint and joints after every control cycle."""
+
+    def __init__(self, config: dict[str, Any]) -> None:
+        self.setpoints: list[np.ndarray] = []
+        self.joints: list[np.ndarray] = []
+        super().__init__(config)
+
+    def _cycle(self, substep) -> None:
+        super()._cycle(substep)
+        self.setpoints.append(self._q_ref.copy())
+        self.joints.append(self._arm_q())
+
+
+@pytest.fixture(scope="module")
+def manager() -> SkillsManager:
+    manager = SkillsManager()
+    manager.load()
+    missing = {"move_to_pose", "move_linear", "move_joints", "grip"} - set(manager.skills)
+    if missing or "mujoco_cell" not in manager.robots:
+        pytest.skip("repac-skills-motion and repac-cell-mujoco must be installed")
+    return manager
+
+
+@pytest.fixture
+def cell(manager: SkillsManager):
+    return manager.make_robot("mujoco_cell", {"data_dir": str(DATA)})
+
+
+@pytest.fixture
+def app(manager: SkillsManager, cell):
+    app = Application(manager=manager, robot=cell)
+    yield app
+    app.close()
+
+
+def run(app: Application, *steps: dict[str, Any]) -> Task:
+    plan = app.parse_plan({"name": "test", "steps": list(steps)})
+    return app.run(plan, timeout=60)
+
+
+def step(skill: str, id: str | None = None, **parameters: Any) -> dict[str, Any]:
+    return {"skill": skill, "parameters": parameters, **({"id": id} if id else {})}
+
+
+def pick_steps(cell, brick: str = "brick2") -> list[dict[str, Any]]:
+    half = cell.data.brick_types[cell.bricks[brick].brick_type].half_size
+    grasp = grasp_pose(cell.brick_pose(brick), half, 0.007, cell.tcp_pose())
+    return [step("grip", action="open", width=0.032),
+            step("move_to_pose", pose=list(above(grasp, 0.05)), velocity=0.5),
+            step("move_linear", pose=list(grasp), velocity=0.1),
+            step("grip", id="grasp", action="close"),
+            step("move_linear", offset=[0, 0, 0.05], velocity=0.2)]
+
+
+def wait_for(condition, timeout: float = 10.0) -> None:
+    deadline = time.monotonic() + timeout
+    while not condition():
+        assert time.monotonic() < deadline, "timed out"
+        time.sleep(0.0005)
+
+
+# -- the skills reach their targets ------------------------------------------------------
+def test_move_to_pose_reaches_the_pose(app: Application, cell) -> None:
+    target = (0.45, 0.1, 0.85, *DOWN)
+    task = run(app, step("move_to_pose", id="go", pose=list(target), velocity=0.5))
+    assert task.status is TaskStatus.DONE, task.failure
+    reached = cell.tcp_pose()
+    assert np.allclose(reached[:3], target[:3], atol=5e-5)
+    assert math.degrees(angle_between(reached[3:], target[3:])) < 0.01
+    assert np.allclose(task.results["go"]["pose"], reached, atol=1e-9)
+
+
+def test_move_linear_by_offset_and_move_joints(app: Application, cell) -> None:
+    start = cell.tcp_pose()
+    joints = [0.3, 0.2, -0.1, 0.0, 1.4, 0.3]
+    task = run(app, step("move_linear", id="down", offset=[0.02, -0.03, -0.05], velocity=0.2),
+               step("move_joints", id="joints", joints=joints, velocity=1.0))
+    assert task.status is TaskStatus.DONE, task.failure
+    down = task.results["down"]["pose"]
+    assert np.allclose(down[:3], np.array(start[:3]) + [0.02, -0.03, -0.05], atol=5e-5)
+    assert math.degrees(angle_between(down[3:], start[3:])) < 0.01  # orientation kept
+    assert np.allclose(task.results["joints"]["joints"], joints, atol=1e-4)
+    assert np.allclose(cell.joint_positions(), joints, atol=1e-4)
+
+
+def test_grip_close_holds_the_brick_and_open_releases_it(app: Application, cell) -> None:
+    task = run(app, *pick_steps(cell), step("grip", id="release", action="open"))
+    assert task.status is TaskStatus.DONE, task.failure
+    assert task.results["grasp"]["holding"] is True
+    assert task.results["grasp"]["width"] == pytest.approx(0.0158, abs=1e-3)  # the 2x2 brick's width
+    # Opening without a width: 16 mm wider than the held brick, not the 85 mm stroke.
+    assert task.results["release"]["holding"] is False
+    assert task.results["release"]["width"] == pytest.approx(0.0158 + 0.016, abs=1e-3)
+    assert cell.held_object() is None
+
+
+def test_a_missed_grasp_fails_the_grip_skill(app: Application, cell) -> None:
+    task = run(app, step("grip", action="close"))
+    assert task.status is TaskStatus.FAILED
+    assert task.failure.skill == "grip"
+    assert "grasp missed" in task.failure.error and "holding nothing" in task.failure.error
+
+
+# -- hold, unhold, stop, abort through the task controller -------------------------------------------
+def test_hold_mid_motion_brakes_within_limits_stays_and_continues(manager: SkillsManager) -> None:
+    cell = RecordingCell({"data_dir": str(DATA)})
+    app = Application(manager=manager, robot=cell)
+    try:
+        start = np.array(cell.tcp_pose()[:3])
+        goal = (*(start + [0.0, -0.3, -0.1]), *cell.tcp_pose()[3:])
+        task = app.submit(app.parse_plan({"steps": [step("move_linear", pose=list(goal), velocity=0.1)]}))
+        wait_for(lambda: task.skill is not None and task.skill.motion is not None
+                 and task.skill.motion.progress > 0.2)
+        threading.Thread(target=app.controller.hold).start()  # a command from another thread
+        wait_for(lambda: task.status is TaskStatus.HELD)
+        skill = task.skill
+        assert skill.state is State.HELD
+        assert 0.2 < skill.motion.progress < 0.9
+        held_time, held_q, held_tcp = cell.time, cell.joint_positions(), np.array(cell.tcp_pose()[:3])
+        time.sleep(0.05)
+        assert cell.time == held_time and cell.joint_positions() == held_q  # nobody steps: frozen
+        cell.settle(0.5)  # let time pass on purpose: the servos hold the position
+        assert np.linalg.norm(np.array(cell.tcp_pose()[:3]) - held_tcp) < 2e-5
+        cycles_when_held = len(cell.setpoints)
+        app.controller.unhold()
+        assert task.wait(30) is TaskStatus.DONE, task.failure
+    finally:
+        app.close()
+    assert len(cell.setpoints) > cycles_when_held  # it did continue
+    assert np.allclose(cell.tcp_pose()[:3], goal[:3], atol=5e-5)  # ... to the same target
+    refs = np.array(cell.setpoints)
+    dt = cell.control_period
+    vel = np.diff(refs, axis=0) / dt
+    acc = np.diff(vel, axis=0) / dt
+    assert np.all(np.max(np.abs(vel), axis=0) <= cell.speed_limits * 1.001)
+    assert np.all(np.max(np.abs(acc), axis=0) <= cell.accel_limits * 1.01)  # braking included
+    # ... and on the same straight line, before and after the hold.
+    axis = (np.array(goal[:3]) - start) / np.linalg.norm(np.array(goal[:3]) - start)
+    worst = max(np.linalg.norm((d := np.array(cell.forward_kinematics(q)[:3]) - start) - axis * (d @ axis))
+                for q in cell.joints[::5])
+    assert worst < 5e-4
+
+
+@pytest.mark.parametrize("command", ["stop", "abort"])
+def test_stop_and_abort_leave_the_arm_still_and_the_brick_held(app: Application, cell, command: str) -> None:
+    far = (0.45, -0.2, 0.9, *DOWN)
+    plan = app.parse_plan({"steps": [*pick_steps(cell), step("move_to_pose", pose=list(far), velocity=0.05)]})
+    task = app.submit(plan)
+    wait_for(lambda: task.current_step == 5 and task.skill is not None and task.skill.motion is not None
+             and task.skill.motion.progress > 0.1)
+    offset = np.array(cell.brick_pose("brick2")[:3]) - np.array(cell.tcp_pose()[:3])
+    getattr(app.controller, command)()
+    status = task.wait(30)
+    assert status is (TaskStatus.STOPPED if command == "stop" else TaskStatus.FAILED)
+    assert task.failure.step == "step6"
+    cell.settle(1.0)
+    assert np.max(np.abs(cell.mjdata.qvel[cell._dadr])) < 1e-3  # still
+    assert cell.held_object() == "brick2" and cell.gripper_state().holding  # not dropped
+    after = np.array(cell.brick_pose("brick2")[:3]) - np.array(cell.tcp_pose()[:3])
+    assert np.linalg.norm(after - offset) < 1e-3
+
+
+# -- bad input: a clear error before the arm moves ---------------------------------------------------------
+@pytest.mark.parametrize("bad, skill, message", [
+    (step("move_to_pose", pose=[1.5, 0.0, 1.0, *DOWN], velocity=0.2), "move_to_pose", "unreachable"),
+    # within reach, but the tool would point up from below the shoulder: outside the joint limits
+    (step("move_to_pose", pose=[0.05, 0.0, 0.78, 1, 0, 0, 0], velocity=0.2), "move_to_pose",
+     "no solution within the joint limits"),
+    (step("move_linear", pose=[1.5, 0.0, 1.0, *DOWN], velocity=0.2), "move_linear", "unreachable"),
+    (step("move_joints", joints=[0, 2.1, 0, 0, 1.5, 0]), "move_joints", "j2 120.3 deg not in [-90, 110]"),
+    (step("move_to_pose", pose=[0.45, 0.1, 0.85, *DOWN], velocity=5.0), "move_to_pose",
+     "move_to_pose: velocity 5.0 m/s is outside (0, 1.0] m/s"),
+    (step("move_linear", offset=[0, 0, -0.05], velocity=1.5), "move_linear", "move_linear: velocity 1.5 m/s"),
+    (step("move_joints", joints=[0, 0, 0, 0, 1.5, 0], velocity=1.5), "move_joints",
+     "move_joints: velocity 1.5 is outside (0, 1]"),
+    (step("grip", action="close", force=500.0), "grip", "grip force must be within [1.0, 100.0] N"),
+    (step("grip", action="squeeze"), "grip", "grip: action must be 'open' or 'close'"),
+])
+def test_bad_input_fails_before_the_arm_moves(app: Application, cell, bad, skill, message) -> None:
+    q, t = cell.joint_positions(), cell.time
+    task = run(app, bad)
+    assert task.status is TaskStatus.FAILED
+    assert task.failure.skill == skill
+    assert message in task.failure.error, task.failure.error
+    assert cell.time == t and cell.joint_positions() == q  # no physics step ran at all
