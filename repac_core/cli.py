@@ -10,13 +10,16 @@ import argparse
 import sys
 import time
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
 
 from .app import Application
 from .config import load_config
 from .errors import RepacError
 from .manager import SkillsManager
+from .plan import load_plan
 from .plugins import call_each
+from .reuse import format_reuse, reuse_report
 from .showing import format_description
 from .task import Progress, TaskStatus
 
@@ -35,6 +38,20 @@ def _skills_show(manager: SkillsManager, args: argparse.Namespace) -> int:
     print(format_description(description))
     if entry is not None:
         print(f"\nFrom: {entry.plugin.distribution} {entry.plugin.version}".rstrip())
+    return 0
+
+
+def _skills_reuse(manager: SkillsManager, args: argparse.Namespace) -> int:
+    stages = []
+    for spec in args.stages:
+        name, sep, paths = spec.partition("=")
+        if not sep or not paths:
+            raise RepacError(f"expected STAGE=PATH[,PATH], got {spec!r}")
+        files = [f for p in paths.split(",") for f in (sorted(Path(p).glob("*.yaml")) if Path(p).is_dir() else [Path(p)])]
+        if not files:
+            raise RepacError(f"stage {name!r}: no plan files in {paths}")
+        stages.append((name, [load_plan(f, manager.describe) for f in files]))
+    print(format_reuse(reuse_report(stages, manager.skill_class)))
     return 0
 
 
@@ -85,6 +102,11 @@ def build_parser(manager: SkillsManager) -> argparse.ArgumentParser:
     show = skills_commands.add_parser("show", help="one skill's description (Tables 1 and 2 layout)")
     show.add_argument("name")
     show.set_defaults(handler=_skills_show)
+
+    reuse = skills_commands.add_parser("reuse", help="which skills each stage reuses from the stages before")
+    reuse.add_argument("stages", nargs="+", metavar="STAGE=PATH[,PATH]",
+                       help="a stage name and its plan files or folders of plans, in stage order")
+    reuse.set_defaults(handler=_skills_reuse)
 
     run = commands.add_parser("run", help="run an action plan (YAML) and show its progress")
     run.add_argument("plan", help="the plan file")

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import threading
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -167,6 +167,7 @@ class Script:
 
     fn: Callable[[Any], Mapping[str, Any] | None]
     then: str | Mapping[str, str] = DONE
+    uses: tuple[str, ...] = ()  # the skills fn calls, checked at registration
 
 
 def _targets(then: str | Mapping[str, str]) -> dict[str, str]:
@@ -186,7 +187,7 @@ class StateMachine(Flow):
         return _StateMachineRun(self, skill)
 
     def children(self) -> set[str]:
-        return {s.skill for s in self.states.values() if isinstance(s, Call)}
+        return {name for s in self.states.values() for name in ((s.skill,) if isinstance(s, Call) else s.uses)}
 
     def validate(self, skill: type[CompositeSkill]) -> None:
         names = set(self.states)
@@ -347,8 +348,14 @@ class ScriptFlow(Flow):
 
     style = "script"
 
+    def __init__(self, uses: Iterable[str] = ()) -> None:
+        self.uses = frozenset(uses)
+
     def begin(self, skill: CompositeSkill) -> FlowRun:
         return _ScriptRun(skill, type(skill).script)
+
+    def children(self) -> set[str]:
+        return set(self.uses)
 
     @classmethod
     def from_spec(cls, spec: Mapping[str, Any]) -> Flow:
@@ -365,6 +372,9 @@ class CompositeSkill(Skill):
     """
 
     flow: ClassVar[Flow | Mapping[str, Any] | None] = None
+    #: For the scripting style: the skills :meth:`script` calls. Declared, they are
+    #: checked to be installed when the skill registers and counted in reuse reports.
+    uses: ClassVar[frozenset[str]] = frozenset()
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
@@ -377,7 +387,7 @@ class CompositeSkill(Skill):
         if isinstance(cls.flow, Flow):
             return cls.flow
         if cls.flow is None and cls.script is not CompositeSkill.script:
-            return ScriptFlow()
+            return ScriptFlow(cls.uses)
         raise RepacError(f"composite skill {cls.description.name!r} declares no usable flow")
 
     def script(self) -> Mapping[str, Any] | None:
