@@ -60,6 +60,8 @@ class MujocoCell:
                                self._shoulder_and_reach())
         self.cameras = Cameras(self.model, self.data.cell["camera"])
         self._active: _CellMotion | None = None
+        #: Called after every control cycle when set (a viewer's update); None costs nothing.
+        self.on_cycle: Callable[[], None] | None = None
         self.reset()
 
     # -- set-up -----------------------------------------------------------------
@@ -280,6 +282,8 @@ class MujocoCell:
         for _ in range(self.substeps):
             substep()
             mujoco.mj_step(self.model, self.mjdata)
+        if self.on_cycle is not None:
+            self.on_cycle()
 
     def _command_arm(self, q: np.ndarray | None, qdot: np.ndarray | None) -> None:
         """Servo setpoints; None keeps the position setpoint / zeroes the velocity one."""

@@ -23,3 +23,11 @@ def _factory(config: dict[str, Any]) -> Any:
 def repac_register_robots(register: Callable[[str, Callable[[dict[str, Any]], Any]], None]) -> None:
     """Register the simulated LEGO cell as the robot ``mujoco_cell``."""
     register(ROBOT_NAME, _factory)
+
+
+@hookimpl
+def repac_register_commands(register: Callable[..., None]) -> None:
+    """Add ``repac demo``: assemble the predefined products on the simulated cell."""
+    from . import demo
+
+    register("demo", "assemble the LEGO products on the simulated cell (--stage 1)", demo.configure, demo.handler)

@@ -1,0 +1,125 @@
+"""Stage 1: the product plans (generated, committed, loadable) and ``repac demo``."""
+
+from __future__ import annotations
+
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from repac_core import PrimitiveSkill, SkillsManager
+from repac_core.app import Application
+from repac_core.cli import main as repac_main
+from repac_core.task import TaskStatus
+
+from repac_cell_mujoco import MujocoCell, products
+from repac_cell_mujoco.data import load_cell_data
+from repac_cell_mujoco.demo import prepare
+from repac_cell_mujoco.poses import make_pose, quat_mul, split, yaw_quat
+from repac_cell_mujoco.routines import placement_error
+
+
+@pytest.fixture(scope="module")
+def manager() -> SkillsManager:
+    manager = SkillsManager()
+    manager.load()
+    if "grip" not in manager.skills or "mujoco_cell" not in manager.robots:
+        pytest.skip("repac-skills-motion and repac-cell-mujoco must be installed")
+    return manager
+
+
+def test_at_least_three_products_each_with_a_tray(data_dir: Path) -> None:
+    data = load_cell_data(data_dir)
+    names = products.product_names(data)
+    assert len(names) >= 3 and {"tower", "bridge", "pyramid"} <= set(names)
+    trays = {t["name"] for t in data.layout["trays"]}
+    assert {data.products["products"][n]["tray"] for n in names} <= trays
+
+
+@pytest.mark.parametrize("product", ["tower", "bridge", "pyramid"])
+def test_committed_plan_is_what_the_generator_makes(data_dir: Path, product: str) -> None:
+    data = load_cell_data(data_dir)
+    committed = products.plan_path(data, product).read_text(encoding="utf-8")
+    assert committed == products.plan_text(data, product), \
+        "regenerate with: python -m repac_cell_mujoco.products"
+
+
+def test_every_plan_loads_against_the_installed_skills_and_is_primitive(manager, data_dir: Path) -> None:
+    app = Application(manager=manager)
+    data = load_cell_data(data_dir)
+    for product in products.product_names(data):
+        plan = app.load_plan(products.plan_path(data, product))
+        assert plan.name == product
+        assert all(issubclass(manager.skill_class(s), PrimitiveSkill) for s in plan.skills)
+        moves = [s for s in plan.steps if s.skill in ("move_to_pose", "move_linear")]
+        assert moves and all("pose" in s.parameters for s in moves)  # stage 1: every pose is in the plan
+
+
+def _broken_copy(tmp_path: Path, data_dir: Path, edit) -> Path:
+    folder = tmp_path / "lego"
+    shutil.copytree(data_dir, folder)
+    path = folder / "products.yaml"
+    raw = yaml.safe_load(path.read_text())
+    edit(raw)
+    path.write_text(yaml.safe_dump(raw, sort_keys=False))
+    return folder
+
+
+@pytest.mark.parametrize("edit, field, problem", [
+    (lambda raw: raw["products"]["tower"]["bricks"][1].update(type="brick_2x3"),
+     "products.tower.bricks[1].type", "unknown brick type 'brick_2x3'"),
+    (lambda raw: raw["products"]["bridge"].update(tray="tray_z"),
+     "products.bridge.tray", "unknown tray 'tray_z'"),
+    (lambda raw: raw["sets"]["pyramid_set"]["bricks"][0].update(type="brick_1x1"),
+     "sets.pyramid_set.bricks[0].type", "unknown brick type 'brick_1x1'"),
+])
+def test_bad_product_data_names_file_and_field_before_anything_moves(
+        tmp_path, data_dir, manager, capsys, edit, field, problem) -> None:
+    folder = _broken_copy(tmp_path, data_dir, edit)
+    with pytest.raises(products.ProductError) as caught:
+        prepare(manager, None, folder)
+    message = str(caught.value)
+    assert f"{folder / 'products.yaml'}: {field}: {problem}" in message
+    assert repac_main(["demo", "--data-dir", str(folder)]) == 2  # the CLI's error exit, no cell built
+    err = capsys.readouterr().err
+    assert field in err and problem in err
+    assert "stage 1 on the simulated LEGO cell" not in capsys.readouterr().out
+
+
+def test_demo_rejects_stages_not_there_yet(capsys) -> None:
+    assert repac_main(["demo", "--stage", "3"]) == 2
+    assert "only stage 1 runs today" in capsys.readouterr().err
+
+
+def test_demo_assembles_a_product_and_saves_a_self_contained_replay(tmp_path, capsys) -> None:
+    pytest.importorskip("meshcat")
+    replay = tmp_path / "tower.html"
+    assert repac_main(["demo", "--stage", "1", "--product", "tower", "--replay", str(replay)]) == 0
+    out = capsys.readouterr().out
+    assert "tower: brick 1/3 (red brick_2x4, tray_a_0) ... placed" in out
+    assert "3/3 bricks within 1.5 mm and 3 deg" in out and out.count("PASS") == 3
+    assert "simulated" in out and "wall" in out
+    html = replay.read_text()
+    assert "https://" not in html and "<html" in html[:1000].lower()
+
+
+def test_plan_centres_bricks_lying_off_the_expected_pose(manager, data_dir) -> None:
+    """A brick 5 mm off along both axes and turned 10 deg is still placed within tolerance."""
+    cell = MujocoCell({"data_dir": str(data_dir)})
+    data = cell.data
+    app = Application(manager=manager, robot=cell)
+    try:
+        parts = products.parts(data, "bridge")
+        for part, (dx, dy, yaw) in zip(parts, [(5, -5, 10), (-5, 5, -10), (5, 5, -10)], strict=True):
+            position, quat = split(part.expected)
+            cell.set_brick_pose(part.brick, make_pose(position + [dx * 1e-3, dy * 1e-3, 0],
+                                                      quat_mul(quat, yaw_quat(math.radians(yaw)))))
+        task = app.run(app.load_plan(products.plan_path(data, "bridge")), timeout=60)
+    finally:
+        app.close()
+    assert task.status is TaskStatus.DONE, task.failure
+    cell.settle(0.2)
+    errors = np.array([placement_error(cell, p.brick, p.target) for p in parts])
+    assert np.all(errors[:, 0] < 1.5e-3) and np.all(errors[:, 1] < 3.0), errors
