@@ -278,12 +278,19 @@ class MujocoCell:
     def _activate(self, motion: _CellMotion) -> None:
         self._active = motion
 
-    def _cycle(self, substep: Callable[[], None]) -> None:
-        for _ in range(self.substeps):
-            substep()
-            mujoco.mj_step(self.model, self.mjdata)
+    def _cycle(self, command: Callable[[], None]) -> None:
+        """One control cycle: ``command()`` sets the setpoints, then the physics steps.
+
+        Setpoints are updated once per cycle (the servos themselves act at every
+        physics step); motions command the mid-cycle value of their trajectory.
+        """
+        command()
+        self._step_physics(self.substeps)
         if self.on_cycle is not None:
             self.on_cycle()
+
+    def _step_physics(self, nstep: int) -> None:
+        mujoco.mj_step(self.model, self.mjdata, nstep)
 
     def _command_arm(self, q: np.ndarray | None, qdot: np.ndarray | None) -> None:
         """Servo setpoints; None keeps the position setpoint / zeroes the velocity one."""
@@ -316,17 +323,18 @@ class MujocoCell:
         """Per touched body: total normal force from the left and the right pad."""
         d, m = self.mjdata, self.model
         out: dict[int, list[float]] = {}
+        if d.ncon == 0:
+            return out
+        geoms = d.contact.geom  # (ncon, 2), read at once rather than contact by contact
         wrench = np.zeros(6)
-        for i in range(d.ncon):
-            c = d.contact[i]
-            for side, pad in enumerate(self._pads):
-                if pad in (c.geom1, c.geom2):
-                    other = c.geom2 if c.geom1 == pad else c.geom1
-                    body = int(m.geom_bodyid[other])
-                    if body in self._gripper_bodies or body == 0:
-                        continue
-                    mujoco.mj_contactForce(m, d, i, wrench)
-                    out.setdefault(body, [0.0, 0.0])[side] += abs(float(wrench[0]))
+        for side, pad in enumerate(self._pads):
+            for i in np.flatnonzero((geoms[:, 0] == pad) | (geoms[:, 1] == pad)):
+                other = geoms[i, 1] if geoms[i, 0] == pad else geoms[i, 0]
+                body = int(m.geom_bodyid[other])
+                if body in self._gripper_bodies or body == 0:
+                    continue
+                mujoco.mj_contactForce(m, d, int(i), wrench)
+                out.setdefault(body, [0.0, 0.0])[side] += abs(float(wrench[0]))
         return out
 
     def _brick_qadr(self, name: str) -> int:

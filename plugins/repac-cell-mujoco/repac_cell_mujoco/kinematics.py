@@ -71,6 +71,10 @@ class Kinematics:
     def jacobian(self, q: Sequence[float]) -> np.ndarray:
         """6 x 6 TCP Jacobian (linear rows, then angular rows) at ``q``."""
         self._set(np.asarray(q, dtype=float))
+        return self._jacobian_here()
+
+    def _jacobian_here(self) -> np.ndarray:
+        """The Jacobian at the joint vector last set (kinematics already computed)."""
         mujoco.mj_comPos(self._model, self._data)
         mujoco.mj_jacSite(self._model, self._data, self._jacp, self._jacr, self._site)
         return np.vstack([self._jacp[:, self._dadr], self._jacr[:, self._dadr]])
@@ -95,7 +99,7 @@ class Kinematics:
             perr, rerr = float(np.linalg.norm(ep)), float(np.linalg.norm(er))
             if perr < self.position_tolerance and rerr < self.rotation_tolerance:
                 return IKResult(q, True, perr, rerr, it)
-            jac = self.jacobian(q)
+            jac = self._jacobian_here()  # fk() just computed the kinematics at q
             err = np.concatenate([ep, er])
             # Damping grows with the error: big steps far away, Gauss-Newton close.
             lam2 = damping**2 * (1.0 + 100.0 * float(err @ err))

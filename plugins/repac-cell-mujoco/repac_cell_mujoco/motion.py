@@ -109,19 +109,18 @@ class ArmMotion(_CellMotion):
         self._profile = None
 
     def _follow(self) -> None:
+        """One cycle along the profile: command the mid-cycle setpoint, advance s to the cycle's end."""
         profile = self._profile
         assert profile is not None
-        dt = self._cell.timestep
-
-        def substep() -> None:
-            self._clock += dt
-            self._s, self._sdot = profile.at(self._clock)
-            if self._clock >= profile.duration:
-                self._sdot = 0.0
-            q, dq = self.path.eval(self._s)
-            self._cell._command_arm(q, dq * self._sdot)
-
-        self._cell._cycle(substep)
+        cell = self._cell
+        period = cell.control_period
+        s_mid, sdot_mid = profile.at(self._clock + 0.5 * period)
+        self._clock += period
+        self._s, self._sdot = profile.at(self._clock)
+        if self._clock >= profile.duration:
+            self._sdot = 0.0
+        q, dq = self.path.eval(s_mid)
+        cell._cycle(lambda: cell._command_arm(q, dq * sdot_mid))
 
     def _settled(self) -> bool:
         cell = self._cell
@@ -163,15 +162,14 @@ class GripMotion(_CellMotion):
         self._braking = False
         cell = self._cell
         cell._set_grip_force(self.force)
-        target = self.width
+        target, ramp = self.width, self._rate * cell.control_period
 
-        def substep() -> None:
+        def command() -> None:
             ref = cell._width_ref
-            delta = np.clip(target - ref, -self._rate * cell.timestep, self._rate * cell.timestep)
-            cell._command_gripper(ref + float(delta))
+            cell._command_gripper(ref + min(ramp, max(-ramp, target - ref)))
             cell._command_arm(None, None)
 
-        cell._cycle(substep)
+        cell._cycle(command)
         self._elapsed += cell.control_period
         self._check_finished()
         return self._done

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -39,35 +40,28 @@ class SampledPath:
             raise ValueError("a sampled path needs at least two knots")
         self._n = n - 1
         h = 1.0 / self._n
-        tangents = np.gradient(self.knots, h, axis=0)
-        self._m = tangents
+        m = np.gradient(self.knots, h, axis=0) * h  # tangents per segment length
+        p0, p1, m0, m1 = self.knots[:-1], self.knots[1:], m[:-1], m[1:]
+        # q(u) = c0 + c1 u + c2 u^2 + c3 u^3 on each segment, u in [0, 1]
+        self._c = np.stack([p0, m0, -3 * p0 - 2 * m0 + 3 * p1 - m1, 2 * p0 + m0 - 2 * p1 + m1], axis=1)
+        self._h = h
         self.q0, self.q1 = self.knots[0], self.knots[-1]
         self._bounds = self._sample_bounds()
 
     def eval(self, s: float) -> tuple[np.ndarray, np.ndarray]:
+        """q(s) and dq/ds."""
         x = min(max(s, 0.0), 1.0) * self._n
         i = min(int(x), self._n - 1)
-        return self._hermite(i, x - i)[:2]
-
-    def _hermite(self, i: int, u: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        h = 1.0 / self._n
-        p0, p1 = self.knots[i], self.knots[i + 1]
-        m0, m1 = self._m[i] * h, self._m[i + 1] * h
-        u2, u3 = u * u, u * u * u
-        q = (2 * u3 - 3 * u2 + 1) * p0 + (u3 - 2 * u2 + u) * m0 + (-2 * u3 + 3 * u2) * p1 + (u3 - u2) * m1
-        dq = ((6 * u2 - 6 * u) * p0 + (3 * u2 - 4 * u + 1) * m0 + (-6 * u2 + 6 * u) * p1 + (3 * u2 - 2 * u) * m1) / h
-        ddq = ((12 * u - 6) * p0 + (6 * u - 4) * m0 + (-12 * u + 6) * p1 + (6 * u - 2) * m1) / (h * h)
-        return q, dq, ddq
+        u = x - i
+        c0, c1, c2, c3 = self._c[i]
+        return c0 + u * (c1 + u * (c2 + u * c3)), (c1 + u * (2 * c2 + 3 * u * c3)) / self._h
 
     def _sample_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        d1 = np.zeros(self.knots.shape[1])
-        d2 = np.zeros_like(d1)
-        for i in range(self._n):
-            for u in (0.0, 0.25, 0.5, 0.75, 1.0):
-                _, dq, ddq = self._hermite(i, u)
-                d1 = np.maximum(d1, np.abs(dq))
-                d2 = np.maximum(d2, np.abs(ddq))
-        return d1, d2
+        u = np.array([0.0, 0.25, 0.5, 0.75, 1.0])[None, :, None]
+        c1, c2, c3 = (self._c[:, k][:, None, :] for k in (1, 2, 3))
+        dq = (c1 + u * (2 * c2 + 3 * u * c3)) / self._h
+        ddq = (2 * c2 + 6 * u * c3) / (self._h * self._h)
+        return np.max(np.abs(dq), axis=(0, 1)), np.max(np.abs(ddq), axis=(0, 1))
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         return self._bounds
@@ -106,7 +100,7 @@ class Trapezoid:
     vmax: float
     amax: float
 
-    @property
+    @cached_property
     def _shape(self) -> tuple[float, float, float]:
         d = max(0.0, 1.0 - self.s0)
         t_acc = self.vmax / self.amax
@@ -116,7 +110,7 @@ class Trapezoid:
         t_flat = (d - self.amax * t_acc * t_acc) / vpeak if vpeak > 0 else 0.0
         return t_acc, max(0.0, t_flat), vpeak
 
-    @property
+    @cached_property
     def duration(self) -> float:
         t_acc, t_flat, _ = self._shape
         return 2 * t_acc + t_flat

@@ -1,0 +1,122 @@
+"""Real-time factor of the stage-1 demo (viewing off) against raw ``mujoco.mj_step``.
+
+Measured: every product plan of the stage-1 demo run through the installed skills
+and the Application's robot and task controllers on a freshly built cell, with
+viewing off: simulated seconds / wall seconds (planning, IK and the control loop
+included; building the cell and loading the plans are not timed).
+
+Baseline, in the same run, on the same compiled model for the same number of
+physics steps, raw ``mujoco.mj_step`` in a Python loop:
+  * replay: the demo's own actuator commands (recorded in a separate run) fed to
+    ``mj_step`` from the same initial state, so the physics does the same work
+    (moving arm, contacts, bricks waking up); the cost of copying the recorded
+    commands into ``MjData`` is timed separately and subtracted. This is the
+    baseline of the target: what the framework adds on top of the physics.
+  * at rest (for information): the cell left alone, bricks asleep.
+
+overhead = raw RTF / demo RTF. Each figure is the median of 3 runs.
+Target: overhead <= 1.25x.
+
+    MUJOCO_GL=egl python bench/bench_stage1_rtf.py
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+from _timing import median_of, verdict  # noqa: E402
+
+from repac_core import SkillsManager  # noqa: E402
+from repac_core.app import Application  # noqa: E402
+
+from repac_cell_mujoco import MujocoCell  # noqa: E402
+from repac_cell_mujoco.demo import prepare, run_products  # noqa: E402
+
+TARGET = 1.25
+
+
+class RecordingCell(MujocoCell):
+    """The cell, logging the actuator commands and grip force before every physics step."""
+
+    def __init__(self, config):
+        self.log: list[tuple[np.ndarray, float]] = []
+        super().__init__(config)
+        self.log.clear()
+
+    def _step_physics(self, nstep: int) -> None:
+        self.log.append((self.mjdata.ctrl.copy(), float(self.model.actuator_forcerange[self._act_grip][1]), nstep))
+        super()._step_physics(nstep)
+
+
+def demo_run(manager: SkillsManager, stage, cls=MujocoCell) -> tuple[float, float, MujocoCell]:
+    """Simulated and wall seconds of one demo run on a fresh cell."""
+    cell = cls({"data_dir": str(stage.data.folder)})
+    app = Application(manager=manager, robot=cell)
+    try:
+        start = time.perf_counter()
+        rows = run_products(app, cell, stage)
+        wall = time.perf_counter() - start
+    finally:
+        app.close()
+    if not all(r.ok for r in rows):
+        raise RuntimeError("the demo failed: " + ", ".join(f"{r.product} {r.part.brick}" for r in rows if not r.ok))
+    return cell.time, wall, cell
+
+
+def replay(stage, log, step: bool) -> float:
+    """Wall seconds to feed the recorded commands (and step the physics if ``step``)."""
+    cell = MujocoCell({"data_dir": str(stage.data.folder)})
+    m, d, grip = cell.model, cell.mjdata, cell._act_grip
+    start = time.perf_counter()
+    for ctrl, force, nstep in log:
+        d.ctrl[:] = ctrl
+        m.actuator_forcerange[grip][0], m.actuator_forcerange[grip][1] = -force, force
+        if step:
+            mujoco.mj_step(m, d, nstep)
+    return time.perf_counter() - start
+
+
+def at_rest(stage, steps: int) -> float:
+    cell = MujocoCell({"data_dir": str(stage.data.folder)})
+    start = time.perf_counter()
+    mujoco.mj_step(cell.model, cell.mjdata, steps)
+    return time.perf_counter() - start
+
+
+def main() -> None:
+    manager = SkillsManager()
+    manager.load()
+    stage = prepare(manager)
+    demo_run(manager, stage)  # warm up (imports, caches)
+    runs = [demo_run(manager, stage) for _ in range(3)]
+    sim = runs[0][0]
+    wall = float(np.median([w for _, w, _ in runs]))
+    _, _, recorded = demo_run(manager, stage, RecordingCell)
+    log = recorded.log
+    steps = sum(n for _, _, n in log)
+    step_s = recorded.timestep
+    raw, _ = median_of(lambda: replay(stage, log, True), 3)
+    copying, _ = median_of(lambda: replay(stage, log, False), 3)
+    rest, _ = median_of(lambda: at_rest(stage, steps), 3)
+    raw_net = raw - copying
+    demo_rtf, raw_rtf, rest_rtf = sim / wall, sim / raw_net, sim / rest
+    overhead = raw_rtf / demo_rtf
+    print(f"bench_stage1_rtf: stage-1 demo ({', '.join(stage.plans)}), viewing off, median of 3")
+    print(f"  demo through skills + task controller  {sim:7.2f} s simulated ({round(sim / step_s)} physics steps) "
+          f"in {wall:.3f} s wall: RTF {demo_rtf:6.1f}x")
+    print(f"  raw mj_step replaying its commands     {steps} steps in {raw_net:.3f} s "
+          f"({raw:.3f} s minus {copying:.3f} s copying commands): RTF {raw_rtf:6.1f}x, "
+          f"{steps / raw_net / 1e3:.0f}k steps/s")
+    print(f"  (for information) raw mj_step at rest  {steps} steps in {rest:.3f} s: RTF {rest_rtf:6.1f}x, "
+          f"{steps / rest / 1e3:.0f}k steps/s; at-rest RTF / demo RTF = {rest_rtf / demo_rtf:.2f}x")
+    print(f"  overhead = raw RTF / demo RTF          {overhead:.2f}x  (target <= {TARGET}x)")
+    print(verdict(overhead <= TARGET, f"stage-1 demo overhead over raw mj_step {overhead:.2f}x (target <= {TARGET}x)"))
+
+
+if __name__ == "__main__":
+    main()
