@@ -14,7 +14,8 @@ physics steps, raw ``mujoco.mj_step`` in a Python loop:
     baseline of the target: what the framework adds on top of the physics.
   * at rest (for information): the cell left alone, bricks asleep.
 
-overhead = raw RTF / demo RTF. Each figure is the median of 3 runs.
+overhead = raw RTF / demo RTF. Each figure is the best of 5 runs (noise on a shared machine
+only ever adds time, as ``timeit`` argues).
 Target: overhead <= 1.25x.
 
     MUJOCO_GL=egl python bench/bench_stage1_rtf.py
@@ -29,7 +30,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
-from _timing import median_of, verdict  # noqa: E402
+from _timing import verdict  # noqa: E402
 
 from repac_core import SkillsManager  # noqa: E402
 from repac_core.app import Application  # noqa: E402
@@ -38,6 +39,7 @@ from repac_cell_mujoco import MujocoCell  # noqa: E402
 from repac_cell_mujoco.demo import prepare, run_products  # noqa: E402
 
 TARGET = 1.25
+REPEAT = 5
 
 
 class RecordingCell(MujocoCell):
@@ -93,20 +95,20 @@ def main() -> None:
     manager.load()
     stage = prepare(manager)
     demo_run(manager, stage)  # warm up (imports, caches)
-    runs = [demo_run(manager, stage) for _ in range(3)]
+    runs = [demo_run(manager, stage) for _ in range(REPEAT)]
     sim = runs[0][0]
-    wall = float(np.median([w for _, w, _ in runs]))
+    wall = min(w for _, w, _ in runs)
     _, _, recorded = demo_run(manager, stage, RecordingCell)
     log = recorded.log
     steps = sum(n for _, _, n in log)
     step_s = recorded.timestep
-    raw, _ = median_of(lambda: replay(stage, log, True), 3)
-    copying, _ = median_of(lambda: replay(stage, log, False), 3)
-    rest, _ = median_of(lambda: at_rest(stage, steps), 3)
+    raw = min(replay(stage, log, True) for _ in range(REPEAT))
+    copying = min(replay(stage, log, False) for _ in range(REPEAT))
+    rest = min(at_rest(stage, steps) for _ in range(REPEAT))
     raw_net = raw - copying
     demo_rtf, raw_rtf, rest_rtf = sim / wall, sim / raw_net, sim / rest
     overhead = raw_rtf / demo_rtf
-    print(f"bench_stage1_rtf: stage-1 demo ({', '.join(stage.plans)}), viewing off, median of 3")
+    print(f"bench_stage1_rtf: stage-1 demo ({', '.join(stage.plans)}), viewing off, best of {REPEAT}")
     print(f"  demo through skills + task controller  {sim:7.2f} s simulated ({round(sim / step_s)} physics steps) "
           f"in {wall:.3f} s wall: RTF {demo_rtf:6.1f}x")
     print(f"  raw mj_step replaying its commands     {steps} steps in {raw_net:.3f} s "

@@ -40,10 +40,10 @@ steps:
     velocity: 0.2
   description: 'brick 1/4 (yellow brick_2x4, tray_c_0): up, clear of the brick'
 - id: b1_turn
-  skill: move_linear
+  skill: move_to_pose
   parameters:
     pose: [0.155, -0.425, 0.774, 0.0, 0.707107, 0.707107, 0.0]
-    velocity: 0.2
+    velocity: 1.0
   description: 'brick 1/4 (yellow brick_2x4, tray_c_0): turn the jaws 90 deg'
 - id: b1_down
   skill: move_linear
@@ -114,10 +114,10 @@ steps:
     velocity: 0.2
   description: 'brick 2/4 (yellow brick_2x4, tray_c_1): up, clear of the brick'
 - id: b2_turn
-  skill: move_linear
+  skill: move_to_pose
   parameters:
     pose: [0.215, -0.425, 0.774, 0.0, -0.707107, 0.707107, 0.0]
-    velocity: 0.2
+    velocity: 1.0
   description: 'brick 2/4 (yellow brick_2x4, tray_c_1): turn the jaws 90 deg'
 - id: b2_down
   skill: move_linear
@@ -188,10 +188,10 @@ steps:
     velocity: 0.2
   description: 'brick 3/4 (green brick_2x4, tray_c_2): up, clear of the brick'
 - id: b3_turn
-  skill: move_linear
+  skill: move_to_pose
   parameters:
     pose: [0.275, -0.425, 0.774, 0.0, 0.707107, 0.707107, 0.0]
-    velocity: 0.2
+    velocity: 1.0
   description: 'brick 3/4 (green brick_2x4, tray_c_2): turn the jaws 90 deg'
 - id: b3_down
   skill: move_linear
@@ -262,10 +262,10 @@ steps:
     velocity: 0.2
   description: 'brick 4/4 (white brick_2x2, tray_c_3): up, clear of the brick'
 - id: b4_turn
-  skill: move_linear
+  skill: move_to_pose
   parameters:
     pose: [0.155, -0.375, 0.774, 0.0, 1.0, 0.0, 0.0]
-    velocity: 0.2
+    velocity: 1.0
   description: 'brick 4/4 (white brick_2x2, tray_c_3): turn the jaws 90 deg'
 - id: b4_down
   skill: move_linear

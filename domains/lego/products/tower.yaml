@@ -40,10 +40,10 @@ steps:
     velocity: 0.2
   description: 'brick 1/3 (red brick_2x4, tray_a_0): up, clear of the brick'
 - id: b1_turn
-  skill: move_linear
+  skill: move_to_pose
   parameters:
     pose: [0.295, 0.235, 0.774, 0.0, 0.707107, 0.707107, 0.0]
-    velocity: 0.2
+    velocity: 1.0
   description: 'brick 1/3 (red brick_2x4, tray_a_0): turn the jaws 90 deg'
 - id: b1_down
   skill: move_linear
@@ -114,10 +114,10 @@ steps:
     velocity: 0.2
   description: 'brick 2/3 (blue brick_2x2, tray_a_1): up, clear of the brick'
 - id: b2_turn
-  skill: move_linear
+  skill: move_to_pose
   parameters:
     pose: [0.34, 0.235, 0.774, 0.0, 0.707107, 0.707107, 0.0]
-    velocity: 0.2
+    velocity: 1.0
   description: 'brick 2/3 (blue brick_2x2, tray_a_1): turn the jaws 90 deg'
 - id: b2_down
   skill: move_linear
@@ -188,10 +188,10 @@ steps:
     velocity: 0.2
   description: 'brick 3/3 (yellow brick_2x2, tray_a_2): up, clear of the brick'
 - id: b3_turn
-  skill: move_linear
+  skill: move_to_pose
   parameters:
     pose: [0.385, 0.235, 0.774, 0.0, 0.707107, 0.707107, 0.0]
-    velocity: 0.2
+    velocity: 1.0
   description: 'brick 3/3 (yellow brick_2x2, tray_a_2): turn the jaws 90 deg'
 - id: b3_down
   skill: move_linear

@@ -68,10 +68,10 @@ class MujocoCell:
     def _setup_indices(self) -> None:
         m = self.model
         names = [j.name for j in self.data.joints]
-        self._qadr = np.array([m.jnt_qposadr[m.joint(n).id] for n in names])
-        self._dadr = np.array([m.jnt_dofadr[m.joint(n).id] for n in names])
-        self._act_pos = np.array([m.actuator(f"{n}_pos").id for n in names])
-        self._act_vel = np.array([m.actuator(f"{n}_vel").id for n in names])
+        self._qadr = _as_slice([m.jnt_qposadr[m.joint(n).id] for n in names])
+        self._dadr = _as_slice([m.jnt_dofadr[m.joint(n).id] for n in names])
+        self._act_pos = _as_slice([m.actuator(f"{n}_pos").id for n in names])
+        self._act_vel = _as_slice([m.actuator(f"{n}_vel").id for n in names])
         self._act_grip = m.actuator(scene.GRIPPER_ACTUATOR).id
         self._finger_q = [m.jnt_qposadr[m.joint(n).id] for n in scene.FINGER_JOINTS]
         self._finger_v = [m.jnt_dofadr[m.joint(n).id] for n in scene.FINGER_JOINTS]
@@ -341,6 +341,15 @@ class MujocoCell:
         if name not in self.bricks:
             raise KeyError(f"unknown brick {name!r}")
         return int(self.model.jnt_qposadr[self.model.joint(name).id])
+
+def _as_slice(indices: Sequence[int]) -> slice | np.ndarray:
+    """Evenly spaced indices as a slice (a view: cheaper than fancy indexing every cycle)."""
+    idx = [int(i) for i in indices]
+    step = idx[1] - idx[0] if len(idx) > 1 else 1
+    if step > 0 and idx == list(range(idx[0], idx[-1] + 1, step)):
+        return slice(idx[0], idx[-1] + 1, step)
+    return np.array(idx)
+
 
 def create(config: dict[str, Any]) -> MujocoCell:
     """Robot factory registered as ``mujoco_cell``."""

@@ -188,10 +188,13 @@ class GripMotion(_CellMotion):
 
     def _check_finished(self) -> None:
         cell = self._cell
-        state = cell.gripper_state()
-        width = state.width
         speed = cell._finger_speed()
         self._stall_time = self._stall_time + cell.control_period if speed < 1e-3 else 0.0
+        ramping = cell._width_ref != self.width
+        if ramping and speed >= 5e-3 and self._elapsed <= self._timeout:
+            return  # fingers still travelling: no squeeze, no stall, not there yet (skip the contact scan)
+        state = cell.gripper_state()
+        width = state.width
         if self._closing and state.holding and state.force >= 0.9 * self.force and speed < 5e-3:
             # Squeeze at the full force from here on, whatever the object's width.
             cell._command_gripper(width - 2.0 * self.force / cell.gripper_kp)

@@ -189,7 +189,8 @@ def plan_data(data: CellData, product: str) -> dict[str, Any]:
              action="close", width=0.0, force=FORCE, expect_object=True)
         step("let_go", "grip", "let go", action="open", width=opening, force=FORCE)
         move("up_centre", "move_linear", above(centre, TURN_LIFT), UP_SPEED, "up, clear of the brick")
-        move("turn", "move_linear", above(grasp, TURN_LIFT), UP_SPEED, "turn the jaws 90 deg")
+        # joint-interpolated: turning the tool about its own (vertical) axis is axis 6 alone
+        move("turn", "move_to_pose", above(grasp, TURN_LIFT), FREE_SPEED, "turn the jaws 90 deg")
         move("down", "move_linear", grasp, DOWN_SPEED, "down to the grasp")
         step("grasp", "grip", "grasp: centres it across", action="close", width=0.0, force=FORCE,
              expect_object=True)
