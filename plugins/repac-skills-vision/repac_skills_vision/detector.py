@@ -217,9 +217,11 @@ def _fit(points: np.ndarray, inside: np.ndarray, brick: BrickType, centre: np.nd
          pixel: float) -> tuple[int, float, tuple[float, float]]:
     """Best (misfit, yaw, (x, y)) of ``brick``'s rectangle for labelled plane points.
 
-    Coarse: the whole symmetry range in 2 degree steps, +-1.5 pixels in 1/8 pixel
-    steps. Fine: +-2.5 degrees in 0.1 degree steps, +-0.6 pixel in 1/25 pixel steps;
-    the answer is the mean of every fine candidate with the least misfit.
+    Coarse: the whole symmetry range in 2 degree steps, +-1.5 pixels in 1/4 pixel
+    steps. Fine: the longest run of best coarse yaws (plus a step either side) in
+    0.1 to 0.4 degree steps, +-0.75 pixel in 1/16 pixel steps. The answer is the mean of
+    every fine candidate with the least misfit: near the middle of what the image
+    allows, where the first best candidate would sit at one end of it.
     """
     # Points that every candidate rectangle holds, or none does, add the same to every
     # cost: drop them (the search moves the centre by at most 1.5 + 0.6 pixels).
@@ -231,25 +233,43 @@ def _fit(points: np.ndarray, inside: np.ndarray, brick: BrickType, centre: np.nd
     sign = np.where(inside, -1.0, 1.0).astype(np.float32)
     n_inside = int(inside.sum())
     period = brick.symmetry
-    coarse = np.arange(-period / 2, period / 2, math.radians(2.0))
-    cost, yaw, xy = _search(points, sign, n_inside, brick, coarse, centre, np.linspace(-1.5, 1.5, 13) * pixel)
-    fine = yaw + np.radians(np.arange(-2.5, 2.51, 0.1))
-    offsets = np.linspace(-0.6, 0.6, 31) * pixel
-    costs, grids = _costs(points, sign, n_inside, brick, fine, xy, offsets)
+    step = math.radians(2.0)
+    coarse = np.arange(-period / 2, period / 2, step)
+    costs, grids = _costs(points, sign, n_inside, brick, coarse, centre, np.linspace(-1.5, 1.5, 13) * pixel)
+    per_yaw = costs.reshape(len(coarse), -1).min(axis=1)
+    lo, hi = _longest_run(per_yaw == per_yaw.min())
+    middle = (lo + hi) // 2 % len(coarse)
+    j, k = np.unravel_index(int(np.argmin(costs[middle])), costs.shape[1:])
+    # fine: the whole run of best coarse yaws, and a coarse step either side of it
+    span = (hi - lo + 2) * step
+    fine_step = min(max(span / 50, math.radians(0.1)), math.radians(0.4))
+    fine = coarse[0] + (lo - 1) * step + np.arange(0.0, span + fine_step / 2, fine_step)
+    offsets = np.linspace(-0.75, 0.75, 25) * pixel
+    costs, grids = _costs(points, sign, n_inside, brick, fine, grids[middle, j, k], offsets)
     best = costs.min()
     t, j, k = np.nonzero(costs == best)
-    yaws = fine[t]
-    centres = grids[t, j, k]
-    mean_yaw = float(np.mean(yaws))
+    mean_yaw = float(np.mean(fine[t]))
     mean_yaw = (mean_yaw + period / 2) % period - period / 2
+    centres = grids[t, j, k]
     return int(best), mean_yaw, (float(centres[:, 0].mean()), float(centres[:, 1].mean()))
 
 
-def _search(points: np.ndarray, sign: np.ndarray, n_inside: int, brick: BrickType, yaws: np.ndarray,
-            centre: np.ndarray, offsets: np.ndarray) -> tuple[int, float, np.ndarray]:
-    costs, grids = _costs(points, sign, n_inside, brick, yaws, centre, offsets)
-    t, j, k = np.unravel_index(int(np.argmin(costs)), costs.shape)
-    return int(costs[t, j, k]), float(yaws[t]), grids[t, j, k]
+def _longest_run(flags: np.ndarray) -> tuple[int, int]:
+    """First and last index (the last may exceed the length: the run wraps) of the longest
+    circular run of True in ``flags``."""
+    n = len(flags)
+    if flags.all():
+        return 0, n - 1
+    start = int(np.argmin(flags))  # a False: no run crosses it
+    best, run_start = (0, 0, 0), None
+    for i in range(start + 1, start + n + 1):
+        if flags[i % n]:
+            run_start = i if run_start is None else run_start
+        elif run_start is not None:
+            if i - run_start > best[0]:
+                best = (i - run_start, run_start, i - 1)
+            run_start = None
+    return best[1], best[2]
 
 
 def _costs(points: np.ndarray, sign: np.ndarray, n_inside: int, brick: BrickType, yaws: np.ndarray,
