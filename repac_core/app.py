@@ -35,9 +35,11 @@ class Application:
             robot = self._build("robot.name", self.manager.make_robot, self.config.robot, self.config.robot_config)
         self.robot = robot
         given = dict(services or {})
-        services = {name: given.pop(name) if name in given else
-                    self._build(f"components.{name}", self.manager.make_service, name, settings)
-                    for name, settings in self.config.components.items()}
+        services = {}
+        for name in _in_stage_order(self.config.components):  # later components use earlier ones
+            services[name] = given.pop(name) if name in given else self._build(
+                f"components.{name}", lambda n, s: self.manager.make_service(n, s, services),
+                name, self.config.components[name])
         services.update(given)
         self.services = services
         self.context = self.manager.context(robot=robot, services=services)
@@ -68,6 +70,28 @@ class Application:
     def parse_plan(self, data: Any, source: str = "<plan>") -> ActionPlan:
         return parse_plan(data, self.manager.describe, source)
 
+    @property
+    def planner(self) -> Any:
+        """The task planner (stage 3), or a clear error naming what to configure."""
+        planner = self.services.get("planner")
+        if planner is None:
+            raise ConfigError(self.config.source, "components.planner",
+                              "missions need expansion stage 3 (blackboard, knowledge_base and planner)")
+        return planner
+
+    def run_mission(self, mission: Any, backend: str | None = None,
+                    on_event: Callable[[str], None] | None = None) -> Any:
+        """Plan and run a mission (a :class:`~repac_core.mission.Mission` or a file path)
+        with execution monitoring; returns the :class:`~repac_core.monitor.MissionReport`."""
+        from .monitor import MissionRunner  # stage 3 only
+
+        planner = self.planner
+        if not hasattr(mission, "goal"):
+            mission = planner.load_mission(mission)
+        refresh = self.load_plan(planner.refresh) if planner.refresh else None
+        runner = MissionRunner(planner, self.run, refresh, planner.attempts, on_event)
+        return runner.run(mission, backend)
+
     def submit(self, plan: ActionPlan) -> Task:
         """Queue the plan on the robot controller; returns the task."""
         return self.controller.submit(plan)
@@ -88,3 +112,8 @@ class Application:
         close = getattr(self.robot, "close", None)
         if callable(close):
             close()
+
+
+def _in_stage_order(components: dict[str, Any]) -> list[str]:
+    order = ("blackboard", "knowledge_base", "planner")
+    return sorted(components, key=lambda name: order.index(name) if name in order else len(order))

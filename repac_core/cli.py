@@ -87,6 +87,55 @@ def _run(manager: SkillsManager, args: argparse.Namespace) -> int:
     return 1
 
 
+def _mission(manager: SkillsManager, args: argparse.Namespace) -> int:
+    app = Application.from_file(args.config, manager=manager)
+    try:
+        planner = app.planner
+        mission = planner.load_mission(args.mission)
+        if args.plan_only:
+            result = planner.plan(mission, args.backend)
+            print(f"; PDDL problem written to {result.problem_file}\n{result.problem}")
+            print(f"plan by {result.backend} in {result.seconds:.2f} s ({len(result.plan.steps)} step(s)):")
+            for index, step in enumerate(result.plan.steps, 1):
+                arguments = " ".join(f"{k}={v}" for k, v in step.parameters.items())
+                print(f"  {index:3}. {step.skill} {arguments}")
+            return 0
+        app.tasks.on_progress = _StepPrinter()
+        report = app.run_mission(mission, args.backend, on_event=lambda text: print(f"-- {text}", flush=True))
+    finally:
+        app.close()
+    print(report.summary())
+    return 0 if report.achieved else 1
+
+
+def _domain_generate(manager: SkillsManager, args: argparse.Namespace) -> int:
+    from .domain_tools import generate_domain
+
+    text = generate_domain((manager.describe(n) for n in manager.skills), args.name)
+    if args.output:
+        Path(args.output).write_text(text, encoding="utf-8")
+        print(f"wrote {args.output}")
+    else:
+        print(text, end="")
+    return 0
+
+
+def _domain_check(manager: SkillsManager, args: argparse.Namespace) -> int:
+    from .domain_tools import check_domain, skills_outside
+    from .pddl import Domain
+
+    domain = Domain.read(args.domain)
+    descriptions = [manager.describe(n) for n in manager.skills]
+    problems = check_domain(domain, descriptions)
+    for problem in problems:
+        print(problem)
+    outside = skills_outside(domain, descriptions)
+    if outside:
+        print(f"note: planning skills that are no action of this domain: {', '.join(outside)}")
+    print(f"{args.domain}: {len(problems)} mismatch(es) with the installed skills")
+    return 1 if problems else 0
+
+
 Handler = Callable[[SkillsManager, argparse.Namespace], int]
 
 
@@ -112,6 +161,23 @@ def build_parser(manager: SkillsManager) -> argparse.ArgumentParser:
     run.add_argument("plan", help="the plan file")
     run.add_argument("--config", help="application configuration (default: ./repac.toml if present)")
     run.set_defaults(handler=_run)
+
+    mission = commands.add_parser("mission", help="plan and run a mission (stage 3)")
+    mission.add_argument("mission", help="the mission file (YAML)")
+    mission.add_argument("--config", help="application configuration (default: ./repac.toml)")
+    mission.add_argument("--plan-only", action="store_true", help="print the PDDL problem and the plan; move nothing")
+    mission.add_argument("--backend", help="planner backend (default: the configured one)")
+    mission.set_defaults(handler=_mission)
+
+    domain = commands.add_parser("domain", help="PDDL domains and the skills' descriptions")
+    domain_commands = domain.add_subparsers(dest="domain_command", required=True)
+    generate = domain_commands.add_parser("generate", help="write a domain from the installed skills")
+    generate.add_argument("--output", "-o", help="file to write (default: print)")
+    generate.add_argument("--name", default="repac-skills", help="the domain's name")
+    generate.set_defaults(handler=_domain_generate)
+    check = domain_commands.add_parser("check", help="list mismatches between a domain and the skills")
+    check.add_argument("domain", help="the PDDL domain file")
+    check.set_defaults(handler=_domain_check)
 
     def register(name: str, help: str, configure: Callable[[argparse.ArgumentParser], Any],
                  handler: Handler) -> None:

@@ -85,3 +85,31 @@ class UnknownObjectError(BlackboardError):
         self.object_id = object_id
         hint = ", ".join(sorted(known)[:10]) + (" ..." if len(known) > 10 else "")
         super().__init__(f"unknown object {object_id!r} (on the blackboard: {hint or 'none'})")
+
+
+class PlanningError(RepacError):
+    """Stage 3: a domain, mission or planner problem; the message names what is wrong."""
+
+
+class MissionError(PlanningError):
+    """A mission does not fit the domain or the world (unknown predicate, object, type)."""
+
+
+class PreconditionError(PlanningError):
+    """A skill's precondition does not hold in the knowledge base; nothing ran."""
+
+
+class NoPlanError(PlanningError):
+    """The planner proved that no plan reaches the goal."""
+
+    def __init__(self, message: str, unreachable: list[str]) -> None:
+        self.unreachable = unreachable
+        super().__init__(message)
+
+
+class PlannerTimeout(PlanningError):
+    """The planner did not finish within its time limit."""
+
+
+class RequirementError(PlanningError):
+    """The domain or mission needs a PDDL requirement the backend does not support."""

@@ -59,12 +59,14 @@ def repac_register_planners(register: Callable[[str, Callable[..., Any]], None])
 
 
 @hookspec
-def repac_register_services(register: Callable[[str, Callable[[dict[str, Any]], Any]], None]) -> None:
+def repac_register_services(register: Callable[[str, Callable[..., Any]], None]) -> None:
     """Register services a configuration can switch on (stage 2 and 3 components).
 
     ``register(name, factory)``; when the application configuration lists ``name``
-    under ``components``, ``factory(config)`` is called and its result is put into
-    every skill's ``context.services[name]``.
+    under ``components``, ``factory(config, built)`` is called with the component's
+    table and a :class:`repac_core.manager.Built` (``built.services``: the
+    components built before it, blackboard first; ``built.manager``: the skills
+    manager), and its result is put into every skill's ``context.services[name]``.
     """
 
 

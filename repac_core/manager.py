@@ -69,6 +69,14 @@ class Registered:
     plugin: PluginInfo
 
 
+@dataclass(frozen=True)
+class Built:
+    """What a component factory may use: the components built before it, and the manager."""
+
+    services: dict[str, Any]
+    manager: SkillsManager
+
+
 class SkillsManager:
     """Holds every registered skill, robot, flow style, planner and service.
 
@@ -232,11 +240,13 @@ class SkillsManager:
             raise RepacError(f"unknown robot {name!r} (registered: {', '.join(self.robots) or 'none'})")
         return entry.value(dict(config or {}))
 
-    def make_service(self, name: str, config: dict[str, Any] | None = None) -> Any:
+    def make_service(self, name: str, config: dict[str, Any] | None = None,
+                     services: dict[str, Any] | None = None) -> Any:
+        """Build the named component from its configuration and the services built so far."""
         entry = self.services.get(name)
         if entry is None:
             raise RepacError(f"unknown component {name!r} (registered: {', '.join(self.services) or 'none'})")
-        return entry.value(dict(config or {}))
+        return entry.value(dict(config or {}), Built(dict(services or {}), self))
 
 
 def _label(item: Any) -> str:
