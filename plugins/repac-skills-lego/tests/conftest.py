@@ -1,0 +1,57 @@
+"""Fixtures: the installed skills manager, the real simulated cell and a real SQLite blackboard."""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # before anything imports mujoco's GL backends
+
+from pathlib import Path  # noqa: E402
+
+import pytest  # noqa: E402
+from repac_core import SkillsManager  # noqa: E402
+from repac_core.blackboard import Blackboard  # noqa: E402
+
+from repac_skills_lego.products import load_data  # noqa: E402
+from repac_skills_lego.stage2 import Stage2, make_application  # noqa: E402
+
+DATA = Path(__file__).resolve().parents[3] / "domains" / "lego"
+LEGO_SKILLS = {"pick_brick", "place_brick", "assemble_brick", "assign_target"}
+
+
+@pytest.fixture(scope="session")
+def manager() -> SkillsManager:
+    manager = SkillsManager()
+    manager.load()
+    missing = (LEGO_SKILLS | {"move_to_pose", "move_linear", "grip"}) - set(manager.skills)
+    if missing or "mujoco_cell" not in manager.robots:
+        pytest.skip(f"needs repac-skills-lego, repac-skills-motion and repac-cell-mujoco installed "
+                    f"(missing: {', '.join(sorted(missing)) or 'mujoco_cell'})")
+    return manager
+
+
+@pytest.fixture(scope="session")
+def data():
+    return load_data(DATA)
+
+
+@pytest.fixture
+def state(tmp_path: Path) -> Path:
+    return tmp_path / "repac-state.sqlite"
+
+
+@pytest.fixture
+def stage(manager, data, state):
+    """A stage-2 session on a fresh cell with a new blackboard file, seeded, scene restored."""
+    app, cell = make_application(manager, state, data)
+    stage = Stage2(app, cell, data, out=lambda text: None)
+    stage.prepare([])
+    stage.restore_scene()
+    yield stage
+    app.close()
+
+
+def snapshot(stage: Stage2) -> tuple[str, str, tuple[float, ...], float]:
+    """The blackboard (in memory and as saved in its file), the arm's joints and the simulated time."""
+    on_disk = Blackboard.load(stage.board.path).to_json()
+    return stage.board.to_json(), on_disk, tuple(stage.cell.joint_positions()), stage.cell.time

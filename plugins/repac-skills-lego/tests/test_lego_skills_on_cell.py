@@ -1,0 +1,118 @@
+"""The LEGO skills on the real simulated cell, through the skills manager and the task
+controller, with a real SQLite blackboard (no mocks)."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from conftest import snapshot
+from repac_core import CompositeSkill, StateMachine
+from repac_core.task import TaskStatus
+
+from repac_skills_lego.products import assembly_steps, plan_text
+from repac_skills_lego.world import WorldCopy
+
+
+def run(stage, *steps):
+    plan = stage.app.parse_plan({"name": "test", "steps": list(steps)})
+    task = stage.run_plan(plan)
+    assert task.status is TaskStatus.DONE, task.failure
+    return task
+
+
+def assign(brick_type="brick_2x2", colour="red", id="assign"):
+    return {"id": id, "skill": "assign_target", "parameters": {"brick_type": brick_type, "colour": colour}}
+
+
+def pick(id="pick", ref="assign"):
+    return {"id": id, "skill": "pick_brick",
+            "parameters": {"brick": f"${ref}.brick", "location": f"${ref}.location", "gripper": "gripper"}}
+
+
+def distance(a, b) -> float:
+    return math.dist(a[:3], b[:3])
+
+
+def test_pick_brick_describes_itself_as_table_2(manager):
+    cls = manager.skill_class("pick_brick")
+    d = cls.description
+    assert issubclass(cls, CompositeSkill) and isinstance(cls.flow, StateMachine)
+    objects = {o.name: o for o in d.objects}
+    assert [o.name for o in d.objects] == ["brick", "location", "gripper"]
+    assert objects["brick"].parameters[:2] == ("pose", "brick_type") and "pose" in objects["brick"].results
+    assert d.preconditions == ("(brick-at ?brick ?location)", "(gripper-free ?gripper)")
+    assert d.effects == ("(brick-in-gripper ?brick ?gripper)", "(not (brick-at ?brick ?location))",
+                         "(not (gripper-free ?gripper))")
+    assert isinstance(manager.skill_class("place_brick").flow, StateMachine)
+    assemble = manager.skill_class("assemble_brick")
+    assert assemble.flow is None and assemble.script is not CompositeSkill.script  # a script
+    assert {o.type for o in assemble.description.objects} == {"brick", "assembly_location", "gripper"}
+
+
+def test_assign_target_chooses_by_type_and_colour_and_moves_nothing(stage):
+    before = snapshot(stage)
+    task = run(stage, assign("brick_2x2", "red", "red"), assign("brick_2x2", "", "any2x2"),
+               assign("brick_2x4", "green", "green"))
+    assert task.results["red"] == {"brick": "brick12", "location": "storage_1_0"}
+    assert task.results["any2x2"] == {"brick": "brick12", "location": "storage_1_0"}  # first slot first
+    assert task.results["green"] == {"brick": "brick9", "location": "storage_0_1"}
+    assert snapshot(stage) == before  # no motion, no write
+
+
+def test_assign_target_skips_assembled_bricks_and_bricks_not_in_the_storage(stage):
+    from repac_skills_lego.skills import AssignTarget, LegoSkillError
+
+    board = stage.board
+    board.update("brick12", assembled=True)  # as if assembled (it still lies in storage_1_0)
+    task = run(stage, assign("brick_2x2", "red"))
+    assert task.results["assign"] == {"brick": "brick11", "location": "storage_1_1"}
+    with board.transaction() as tx:  # brick11 taken out of its slot
+        tx.update("brick11", location=None)
+        tx.update("storage_1_1", holds=None)
+    with pytest.raises(LegoSkillError, match=r"no red brick_2x2 that is not assembled yet .*1 yellow brick_2x2"):
+        AssignTarget.choose(WorldCopy(board), {"brick_type": "brick_2x2", "colour": "red"})
+
+
+def test_pick_brick_grasps_the_brick_the_blackboard_names_and_updates_it(stage):
+    task = run(stage, assign("brick_2x4", "yellow"), pick())
+    assert stage.cell.held_object() == "brick8"
+    brick = stage.board.get("brick8")
+    assert brick["location"] == "gripper" and stage.board.get("gripper")["holds"] == "brick8"
+    assert stage.board.get("storage_0_2")["holds"] is None
+    assert distance(brick["pose"], stage.cell.brick_pose("brick8")) < 1e-3  # the skill's estimate, checked
+    assert task.results["pick"]["width"] == pytest.approx(0.0158, abs=1.5e-3)
+
+
+def test_place_brick_puts_the_held_brick_into_a_free_slot(stage):
+    slot = stage.board.get("storage_1_0")["pose"]
+    run(stage, assign("brick_2x2", "red"), pick(),
+        {"id": "place", "skill": "place_brick",
+         "parameters": {"brick": "brick12", "location": "storage_1_0", "gripper": "gripper"}})
+    stage.cell.settle(0.2)
+    assert stage.cell.held_object() is None
+    true = stage.cell.brick_pose("brick12")
+    assert math.dist(true[:2], slot[:2]) < 1.5e-3
+    brick = stage.board.get("brick12")
+    assert brick["location"] == "storage_1_0" and stage.board.get("storage_1_0")["holds"] == "brick12"
+    assert stage.board.get("gripper")["holds"] is None and brick["assembled"] is False
+    assert distance(brick["pose"], true) < 1e-3
+
+
+def test_assemble_brick_sets_it_on_its_assembly_location(stage, data):
+    step = assembly_steps(data, "tee")[0]  # white 2x2 on the plate
+    run(stage, assign("brick_2x2", "white"), pick(),
+        {"id": "assemble", "skill": "assemble_brick",
+         "parameters": {"brick": "$assign.brick", "location": step.location, "gripper": "gripper"}})
+    stage.cell.settle(0.2)
+    true = stage.cell.brick_pose("brick10")
+    assert math.dist(true[:2], step.support[:2]) < 1.5e-3
+    brick = stage.board.get("brick10")
+    assert brick["assembled"] is True and brick["location"] == step.location
+    assert stage.board.get(step.location)["holds"] == "brick10"
+
+
+def test_the_plan_files_are_up_to_date(data):
+    for product in data.product_names():
+        assert data.plan_path(product).read_text(encoding="utf-8") == plan_text(data, product), (
+            f"regenerate with: python -m repac_skills_lego.products ({product})")
