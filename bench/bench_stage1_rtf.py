@@ -14,7 +14,7 @@ physics steps, raw ``mujoco.mj_step`` in a Python loop:
     baseline of the target: what the framework adds on top of the physics.
   * at rest (for information): the cell left alone, bricks asleep.
 
-overhead = raw RTF / demo RTF. Each figure is the best of 5 runs (noise on a shared machine
+overhead = raw RTF / demo RTF. Each figure is the best of 7 interleaved runs (noise on a shared machine
 only ever adds time, as ``timeit`` argues).
 Target: overhead <= 1.25x.
 
@@ -39,7 +39,7 @@ from repac_cell_mujoco import MujocoCell  # noqa: E402
 from repac_cell_mujoco.demo import prepare, run_products  # noqa: E402
 
 TARGET = 1.25
-REPEAT = 5
+REPEAT = 7
 
 
 class RecordingCell(MujocoCell):
@@ -95,16 +95,19 @@ def main() -> None:
     manager.load()
     stage = prepare(manager)
     demo_run(manager, stage)  # warm up (imports, caches)
-    runs = [demo_run(manager, stage) for _ in range(REPEAT)]
-    sim = runs[0][0]
-    wall = min(w for _, w, _ in runs)
     _, _, recorded = demo_run(manager, stage, RecordingCell)
     log = recorded.log
     steps = sum(n for _, _, n in log)
     step_s = recorded.timestep
-    raw = min(replay(stage, log, True) for _ in range(REPEAT))
-    copying = min(replay(stage, log, False) for _ in range(REPEAT))
-    rest = min(at_rest(stage, steps) for _ in range(REPEAT))
+    # Interleaved, so that a slow spell of a shared machine hits both sides alike.
+    walls, raws, copies, rests = [], [], [], []
+    for _ in range(REPEAT):
+        sim, wall, _ = demo_run(manager, stage)
+        walls.append(wall)
+        raws.append(replay(stage, log, True))
+        copies.append(replay(stage, log, False))
+        rests.append(at_rest(stage, steps))
+    wall, raw, copying, rest = min(walls), min(raws), min(copies), min(rests)
     raw_net = raw - copying
     demo_rtf, raw_rtf, rest_rtf = sim / wall, sim / raw_net, sim / rest
     overhead = raw_rtf / demo_rtf

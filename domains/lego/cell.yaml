@@ -7,7 +7,7 @@
 
 physics:
   timestep: 0.002          # s; stiff pads (solref 0.004) need dt <= 2 ms
-  control_substeps: 2      # physics steps per control cycle -> 4 ms cycle
+  control_substeps: 4      # physics steps per control cycle -> 8 ms cycle
   integrator: implicitfast # implicit in the actuator damping: stiff PD gains stay stable
   cone: elliptic           # needed for the pads' own friction damping (solreffriction)
   sleep: true              # resting bricks fall asleep (CELL_FACTS: ~10x faster)

@@ -326,15 +326,25 @@ class MujocoCell:
         if d.ncon == 0:
             return out
         geoms = d.contact.geom  # (ncon, 2), read at once rather than contact by contact
+        elliptic = m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
         wrench = np.zeros(6)
         for side, pad in enumerate(self._pads):
-            for i in np.flatnonzero((geoms[:, 0] == pad) | (geoms[:, 1] == pad)):
-                other = geoms[i, 1] if geoms[i, 0] == pad else geoms[i, 0]
-                body = int(m.geom_bodyid[other])
+            hit = np.flatnonzero((geoms[:, 0] == pad) | (geoms[:, 1] == pad))
+            if hit.size == 0:
+                continue
+            others = np.where(geoms[hit, 0] == pad, geoms[hit, 1], geoms[hit, 0])
+            if elliptic:  # the first constraint row of an elliptic contact is its normal force
+                rows = d.contact.efc_address[hit]
+                forces = np.where(rows >= 0, np.abs(d.efc_force[np.maximum(rows, 0)]), 0.0)
+            else:
+                forces = []
+                for i in hit:
+                    mujoco.mj_contactForce(m, d, int(i), wrench)
+                    forces.append(abs(float(wrench[0])))
+            for body, force in zip(m.geom_bodyid[others].tolist(), np.asarray(forces).tolist(), strict=True):
                 if body in self._gripper_bodies or body == 0:
                     continue
-                mujoco.mj_contactForce(m, d, int(i), wrench)
-                out.setdefault(body, [0.0, 0.0])[side] += abs(float(wrench[0]))
+                out.setdefault(body, [0.0, 0.0])[side] += force
         return out
 
     def _brick_qadr(self, name: str) -> int:

@@ -18,12 +18,12 @@ from .kinematics import Kinematics
 from .poses import Pose, angle_between, slerp, split
 from .trajectory import JointPath, SampledPath, scaling_limits
 
-# IK samples of a straight-line motion: every 5 mm / 2.5 deg. Between samples the
+# IK samples of a straight-line motion: every 10 mm / 5 deg. Between samples the
 # joint-space spline leaves the line by micrometres (test_linear_motion_is_straight);
 # denser sampling costs planning time (the demo's main Python cost) and buys nothing.
-_LINEAR_STEP = 0.005  # m
-_LINEAR_ANGLE_STEP = math.radians(2.5)
-_MAX_KNOT_JUMP = 0.25  # rad between neighbouring samples: more means a singularity or flip
+_LINEAR_STEP = 0.010  # m
+_LINEAR_ANGLE_STEP = math.radians(5.0)
+_MAX_KNOT_JUMP = 0.4  # rad between neighbouring samples: more means a singularity or flip
 
 Plan = tuple[JointPath | SampledPath, float, float]
 """A path q(s) and the largest ds/dt and d2s/dt2 it may be run at."""

@@ -53,8 +53,9 @@ class SampledPath:
         x = min(max(s, 0.0), 1.0) * self._n
         i = min(int(x), self._n - 1)
         u = x - i
-        c0, c1, c2, c3 = self._c[i]
-        return c0 + u * (c1 + u * (c2 + u * c3)), (c1 + u * (2 * c2 + 3 * u * c3)) / self._h
+        out = np.array([[1.0, u, u * u, u * u * u], [0.0, 1.0 / self._h, 2.0 * u / self._h, 3.0 * u * u / self._h]])
+        q, dq = out @ self._c[i]  # one small matrix product for q and dq/ds
+        return q, dq
 
     def _sample_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         u = np.array([0.0, 0.25, 0.5, 0.75, 1.0])[None, :, None]

@@ -237,7 +237,7 @@ def test_grip_holds_mid_closing_then_completes_the_grasp(cell: MujocoCell) -> No
     run_ok(cell, cell.move_to_pose(above(grasp, 0.05), 0.5))
     run_ok(cell, cell.move_linear(grasp, 0.1))
     motion = cell.grip(0.0, 20.0)
-    for _ in range(60):  # 0.24 s at 50 mm/s: from 40 to 28 mm, not touching yet
+    for _ in range(round(0.24 / cell.control_period)):  # 0.24 s at 50 mm/s: from 40 to 28 mm, not touching yet
         assert not motion.step()
     while not motion.decelerate():
         pass
