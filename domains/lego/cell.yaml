@@ -50,6 +50,11 @@ arm:
   # forearm, 0.3 m below the camera, hides a band across the image).
   camera_clear_deg: [180, -20, 0, 0, 90, 0]
   max_tcp_speed: 1.0       # m/s, a cell limit (the IRB 140 itself does 2.5 m/s)
+  # Standard cycle of the ABB IRB 140 data sheet (ROB0013EN): "25 x 300 x 25 mm
+  # cycle with 1 kg: 0.85 s" (up 25 mm, 300 mm across, down 25 mm, and back). The
+  # figure is as quoted in issue 3; it was not re-checked against the PDF offline.
+  # bench/bench_stage1_cycle.py compares the cell with it.
+  standard_cycle: {up: 0.025, across: 0.300, payload: 1.0, time: 0.85}
   # Settling at the end of a motion: done when every joint is within
   # settle_tolerance (rad) of the target and slower than settle_speed (rad/s),
   # or after settle_timeout (s).
