@@ -84,7 +84,9 @@ def _sexpr(text: str, source: str) -> Any:
             stack[-1].append(done)
         else:
             stack[-1].append(token.lower())
-    if len(stack) != 1 or len(stack[0]) != 1 or not isinstance(stack[0][0], list):
+    if len(stack) != 1:
+        raise MissionError(f"{source}: unbalanced parentheses in {text!r} (a ')' is missing)")
+    if len(stack[0]) != 1 or not isinstance(stack[0][0], list):
         raise MissionError(f"{source}: expected one parenthesised formula, got {text!r}")
     return stack[0][0]
 

@@ -56,6 +56,10 @@ class Domain:
     def parse(cls, text: str, source: str = "<domain>") -> Domain:
         from tarski.io import PDDLReader  # stage 3 only
 
+        undeclared = undeclared_parent_types(text)
+        if undeclared:  # tarski (and pyperplan) refuse these; say so plainly
+            raise PlanningError(f"{source}: parent type(s) {', '.join(undeclared)} used in (:types ...) "
+                                "but not declared there (declare them, e.g. 'location - object')")
         reader = PDDLReader(raise_on_error=True, strict_with_requirements=False)
         try:
             reader.parse_domain_string(text)

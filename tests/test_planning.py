@@ -1,0 +1,193 @@
+"""Missions and task planning with the real Fast Downward and pyperplan (repac-planners plugin)."""
+
+from __future__ import annotations
+
+import pytest
+from support import ROOT, manager_with
+
+from repac_core import ObjectSpec, Param, PrimitiveSkill, SkillDescription
+from repac_core.app import Application
+from repac_core.config import parse_config
+from repac_core.domain_tools import check_domain, generate_domain
+from repac_core.errors import MissionError, NoPlanError, PlannerTimeout, PlanningError, RequirementError
+from repac_core.pddl import Domain
+from repac_core.task import TaskStatus
+
+PLANNING = ROOT / "domains" / "lego" / "planning"
+
+
+class PickBrick(PrimitiveSkill):
+    """Moves nothing: the knowledge base applies the effects (this test is about planning)."""
+
+    description = SkillDescription(
+        "pick_brick", "pick the given brick from its location with the gripper",
+        objects=(ObjectSpec("brick", "brick", parameters=("brick_type",)), ObjectSpec("location", "location"),
+                 ObjectSpec("gripper", "gripper")),
+        preconditions=("(brick-at ?brick ?location)", "(gripper-free ?gripper)"),
+        effects=("(brick-in-gripper ?brick ?gripper)", "(not (brick-at ?brick ?location))",
+                 "(not (gripper-free ?gripper))"))
+
+    def on_execute(self):
+        board = self.context.services["blackboard"].board
+        if board.get(self.parameters["brick"]).get("slippery"):
+            raise RuntimeError(f"grasp missed {self.parameters['brick']}")
+
+
+class PlaceBrick(PrimitiveSkill):
+    description = SkillDescription(
+        "place_brick", "put the held brick into a storage slot",
+        objects=(ObjectSpec("brick", "brick"), ObjectSpec("location", "location"), ObjectSpec("gripper", "gripper")),
+        preconditions=("(brick-in-gripper ?brick ?gripper)", "(slot-free ?location)", "(fits ?brick ?location)"),
+        effects=("(brick-at ?brick ?location)", "(gripper-free ?gripper)", "(slot-filled ?location)",
+                 "(not (brick-in-gripper ?brick ?gripper))", "(not (slot-free ?location))"))
+
+
+class Look(PrimitiveSkill):
+    """Stands in for perception: it finds that no brick is slippery any more."""
+
+    description = SkillDescription("look", "look at the bricks again", results=(Param("seen", "int"),))
+
+    def on_execute(self):
+        board = self.context.services["blackboard"].board
+        with board.transaction() as tx:
+            for brick in board.query("brick", slippery=True):
+                tx.update(brick.id, slippery=False)
+        self.results["seen"] = len(board.query("brick"))
+
+
+REFILL = {"name": "refill", "goal": "(forall (?s - slot) (slot-filled ?s))"}
+
+
+def _app(tmp_path, bricks=("2x2", "2x4", "2x2"), slots=("2x2", "2x4", "2x2"), **planner):
+    if "refresh" in planner:
+        refresh = tmp_path / "refresh.yaml"
+        refresh.write_text("steps:\n  - skill: look\n")
+        planner["refresh"] = str(refresh)
+    config = parse_config({"application": {"stage": 3}, "components": {
+        "blackboard": {"path": ":memory:"},
+        "knowledge_base": {"domain": str(PLANNING / "domain.pddl"), "symbols": str(PLANNING / "symbols.yaml")},
+        "planner": {"workdir": str(tmp_path / "plans"), "timeout": 20, **planner}}})
+    app = Application(config, manager=manager_with(PickBrick, PlaceBrick, Look,
+                                                   repac_register_planners=_real_backends))
+    board = app.services["blackboard"].board
+    with board.transaction() as tx:
+        tx.add("gripper", "gripper")
+        tx.add("table", "location", kind="table")
+        for i, brick_type in enumerate(slots):
+            tx.add(f"slot_{i}", "location", kind="storage", brick_type=brick_type)
+        for i, brick_type in enumerate(bricks):
+            tx.add(f"brick_{i}", "brick", brick_type=brick_type, location="table")
+    return app, board
+
+
+def _real_backends(register):
+    from repac_planners.plugin import repac_register_planners  # the installed plugin's own hook
+
+    repac_register_planners(register)
+
+
+@pytest.mark.parametrize("backend", ["fast_downward", "pyperplan"])
+def test_a_refill_mission_is_planned_and_run_until_every_slot_is_filled(tmp_path, backend):
+    app, board = _app(tmp_path)
+    report = app.run_mission(app.planner.parse_mission({**REFILL, "backend": backend}))
+    app.close()
+    assert report.achieved, report.summary()
+    attempt = report.attempts[0]
+    assert attempt.plan.backend == backend and len(attempt.plan.plan.steps) == 6
+    assert [s.skill for s in attempt.plan.plan.steps] == ["pick_brick", "place_brick"] * 3
+    for slot in board.query("location", kind="storage"):
+        assert [b.get("brick_type") for b in board.query("brick", location=slot.id)] == [slot["brick_type"]]
+    assert attempt.plan.problem_file.read_text() == attempt.plan.problem
+    assert "(:goal (and" in attempt.plan.problem and "(slot-filled slot_2)" in attempt.plan.problem
+
+
+def test_the_world_disagreeing_with_the_plan_leads_to_a_refresh_and_a_new_plan(tmp_path):
+    app, board = _app(tmp_path, refresh=True)
+    board.update("brick_1", slippery=True)
+    events = []
+    report = app.run_mission(app.planner.parse_mission(REFILL), on_event=events.append)
+    app.close()
+    assert report.achieved and len(report.attempts) == 2, report.summary()
+    assert "grasp missed brick_1" in report.attempts[0].outcome
+    assert "refreshing the world before planning again" in events
+
+
+def test_missions_are_checked_against_the_domain_first(tmp_path):
+    app, _ = _app(tmp_path)
+    planner = app.planner
+    for goal, message in [
+        (["(slot-filed slot_0)"], "unknown predicate 'slot-filed'"),
+        (["(slot-filled slot_9)"], "unknown object 'slot_9'"),
+        (["(slot-filled brick_0)"], "'brick_0' is a brick, but slot-filled needs a slot"),
+        (["(brick-at brick_0)"], "brick-at takes 2 argument(s) (brick location), got 1"),
+        ("(forall (?s - shelf) (slot-filled ?s))", "unknown type 'shelf'"),
+        ("(and (slot-filled slot_0)", "unbalanced parentheses"),
+    ]:
+        with pytest.raises(MissionError, match=message.replace("(", r"\(").replace(")", r"\)")):
+            planner.parse_mission({"goal": goal}, source="m.yaml")
+    app.close()
+
+
+def test_an_unsolvable_mission_names_the_unreachable_goal_literals(tmp_path):
+    app, _ = _app(tmp_path, slots=("2x2", "2x4", "1x1"))
+    with pytest.raises(NoPlanError) as caught:
+        app.planner.plan(app.planner.parse_mission(REFILL, source="refill.yaml"))
+    app.close()
+    assert caught.value.unreachable == ["(slot-filled slot_2)"]
+    assert "refill.yaml: mission 'refill' cannot be achieved" in str(caught.value)
+
+
+def test_a_planner_timeout_has_its_own_message(tmp_path):
+    bricks = ("2x2",) * 7
+    app, _ = _app(tmp_path, bricks=bricks, slots=("2x2",) * 8, timeout=1)
+    with pytest.raises(PlannerTimeout, match="found no plan within 1 s.*unreachable as a whole"):
+        app.planner.plan(app.planner.parse_mission(REFILL))
+    app.close()
+
+
+def test_a_missing_backend_and_unsupported_requirements_are_named(tmp_path):
+    app, _ = _app(tmp_path)
+    with pytest.raises(PlanningError, match="planner backend 'madagascar' is not installed \\(installed: fast_downward, pyperplan"):
+        app.planner.plan(app.planner.parse_mission(REFILL), "madagascar")
+    negative = Domain.parse((PLANNING / "domain.pddl").read_text().replace(":strips :typing",
+                                                                           ":strips :typing :negative-preconditions"),
+                            "negative.pddl")
+    with pytest.raises(RequirementError, match="negative.pddl: requires :negative-preconditions, which planner 'pyperplan'"):
+        app.planner.check_backend(app.planner.backend("pyperplan"), negative)
+    with pytest.raises(PlanningError, match=r"types.pddl: parent type\(s\) location used in \(:types ...\) but not declared"):
+        Domain.parse((PLANNING / "domain.pddl").read_text().replace("brick gripper location - object",
+                                                                    "brick gripper - object"), "types.pddl")
+    app.close()
+
+
+def test_a_precondition_that_does_not_hold_refuses_the_skill_naming_the_literal(tmp_path):
+    app, board = _app(tmp_path)
+    board.update("brick_0", location="slot_0")
+    task = app.run(app.parse_plan({"steps": [{"skill": "pick_brick", "parameters": {
+        "brick": "brick_0", "location": "table", "gripper": "gripper"}}]}), timeout=10)
+    app.close()
+    assert task.status is TaskStatus.FAILED
+    assert "skill 'pick_brick': precondition (brick-at brick_0 table) does not hold" in task.failure.error
+    assert board.get("brick_0")["location"] == "slot_0" and board.get("brick_0").get("held_by") is None
+
+
+def test_a_domain_generated_from_the_skills_agrees_with_them(tmp_path):
+    descriptions = [PickBrick.description, PlaceBrick.description, Look.description]
+    text = generate_domain(descriptions, "generated")
+    domain = Domain.parse(text, "generated.pddl")
+    assert set(domain.actions) == {"pick_brick", "place_brick"}
+    assert check_domain(domain, descriptions) == []
+
+def test_the_hand_written_domain_is_checked_against_the_skills():
+    import dataclasses
+
+    hand_written = Domain.read(PLANNING / "domain.pddl")
+    assert check_domain(hand_written, [PickBrick.description, PlaceBrick.description]) == []
+    sloppy = dataclasses.replace(PickBrick.description, preconditions=("(brick-at ?brick ?location)",),
+                                 objects=PickBrick.description.objects[:2] + (ObjectSpec("hand", "gripper"),))
+    assert check_domain(hand_written, [sloppy]) == [
+        "action pick_brick: skill object 'hand' is not a parameter of the action",
+        "action pick_brick: parameter ?gripper is not an object of skill 'pick_brick'",
+        "action pick_brick: precondition (gripper-free ?gripper) is in the domain but not in skill 'pick_brick'",
+        "action place_brick: no installed skill of that name",
+    ]
