@@ -184,6 +184,20 @@ class Stage2:
         self.cell.settle(0.1)
         return len(bricks)
 
+    def restored_errors(self) -> list[tuple[str, float, float]]:
+        """Bricks already assembled, as the restored scene has them: (brick, position error m,
+        rotation error deg) against their assembly locations -- how well the poses the skills
+        wrote to the blackboard describe the world."""
+        from repac_cell_mujoco.routines import placement_error  # measuring: ground truth, outside skills
+
+        out = []
+        for location in self.board.query("assembly_location"):
+            brick = location.get("holds")
+            if brick is not None:
+                half = self.data.bricks["types"][location["brick_type"]]["half_size"]
+                out.append((brick, *placement_error(self.cell, brick, centre_on(location["pose"], half))))
+        return out
+
     # -- running ----------------------------------------------------------------------------------------
     def run_plan(self, plan: ActionPlan) -> Any:
         """Check ``plan`` on a copy of the blackboard, then run it (for plans other than products)."""
@@ -305,6 +319,11 @@ def run_stage2(manager: Any, args: argparse.Namespace) -> int:
         out(f"stage 2 on the simulated LEGO cell: {', '.join(names)}")
         out(f"blackboard {state}: {'continued' if continuing else 'new, seeded from the layout'}; "
             f"{restored} bricks put where it says, {left} in the storage")
+        earlier = stage.restored_errors()
+        if earlier:
+            out(f"earlier products: {len(earlier)} bricks back on the baseplate from the blackboard's poses, "
+                f"max {max(e[1] for e in earlier) * 1e3:.3f} mm / {max(e[2] for e in earlier):.3f} deg "
+                "from their assembly locations")
         runs = []
         for plan in plans:
             runs.append(stage.build(plan))

@@ -116,3 +116,40 @@ def test_the_plan_files_are_up_to_date(data):
     for product in data.product_names():
         assert data.plan_path(product).read_text(encoding="utf-8") == plan_text(data, product), (
             f"regenerate with: python -m repac_skills_lego.products ({product})")
+
+
+def wait_for(condition, timeout: float = 20.0) -> None:
+    import time
+
+    end = time.monotonic() + timeout
+    while not condition():
+        assert time.monotonic() < end, "timed out"
+        time.sleep(0.001)
+
+
+def test_hold_and_unhold_reach_the_primitive_inside_pick_brick(stage):
+    """A command from another thread: the state machine forwards it to the running child."""
+    import threading
+
+    from repac_core import State
+
+    task = stage.app.submit(stage.app.parse_plan({"steps": [assign("brick_2x4", "green"), pick()]}))
+    wait_for(lambda: task.current_step == 1 and stage.cell.time > 1.0)
+    threading.Thread(target=task.hold).start()
+    wait_for(lambda: task.status is TaskStatus.HELD)
+    assert task.skill.state is State.HELD and task.skill.flow_run.child.state is State.HELD
+    frozen = stage.cell.time
+    assert stage.board.get("brick9")["location"] == "storage_0_1"  # nothing written while held
+    task.unhold()
+    assert task.wait(30) is TaskStatus.DONE, task.failure
+    assert stage.cell.time > frozen and stage.cell.held_object() == "brick9"
+    assert stage.board.get("brick9")["location"] == "gripper"
+
+
+def test_an_aborted_pick_writes_nothing_to_the_blackboard(stage):
+    before = stage.board.to_json()
+    task = stage.app.submit(stage.app.parse_plan({"steps": [assign("brick_2x4", "green"), pick()]}))
+    wait_for(lambda: task.current_step == 1 and stage.cell.time > 1.0)
+    task.abort()
+    assert task.wait(30) is TaskStatus.FAILED and task.failure.skill == "pick_brick"
+    assert stage.board.to_json() == before
