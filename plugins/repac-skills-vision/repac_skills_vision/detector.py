@@ -93,12 +93,16 @@ class BrickDetector:
         self.colour_tolerance = colour_tolerance
         self._palette_names = list(catalogue.colours)
         self._palette = np.array([catalogue.colours[n] for n in self._palette_names])
+        self._rays: tuple[Any, np.ndarray, np.ndarray] | None = None
 
     # -- public ----------------------------------------------------------------------
     def detect(self, frame: Any, region: Region | None = None) -> DetectionResult:
         """Every brick whose centre lies in ``region`` (default: the whole view)."""
         depth = np.asarray(frame.depth, np.float64)
-        rays, origin = _rays(frame, depth.shape)
+        key = (tuple(frame.intrinsics), tuple(frame.camera_pose), depth.shape)
+        if self._rays is None or self._rays[0] != key:  # a fixed camera: compute once
+            self._rays = (key, *_rays(frame, depth.shape))
+        rays, origin = self._rays[1:]
         points = origin + rays * depth[..., None]
         in_region = _inside(points[..., 0], points[..., 1], region, margin=0.03)
         result = DetectionResult(table_z=_table_height(points[..., 2], in_region))
@@ -218,10 +222,12 @@ def _fit(points: np.ndarray, inside: np.ndarray, brick: BrickType, centre: np.nd
     """Best (misfit, yaw, (x, y)) of ``brick``'s rectangle for labelled plane points.
 
     Coarse: the whole symmetry range in 2 degree steps, +-1.5 pixels in 1/4 pixel
-    steps. Fine: the longest run of best coarse yaws (plus a step either side) in
-    0.1 to 0.4 degree steps, +-0.75 pixel in 1/16 pixel steps. The answer is the mean of
-    every fine candidate with the least misfit: near the middle of what the image
-    allows, where the first best candidate would sit at one end of it.
+    steps. Fine: each run of coarse yaws within one pixel of the least misfit (plus
+    a step either side) in 0.1 to 0.4 degree steps, +-0.75 pixel in 1/16 pixel
+    steps; the run reaching the least misfit wins. Last: at most 41 yaws (0.1 degree
+    steps when the winners span little) and 1/40 pixel steps around the winners. The answer is the mean of every candidate with the
+    least misfit: the middle of what the image allows (the first best candidate
+    would sit at one end of it).
     """
     # Points that every candidate rectangle holds, or none does, add the same to every
     # cost: drop them (the search moves the centre by at most 1.5 + 0.6 pixels).
@@ -237,39 +243,53 @@ def _fit(points: np.ndarray, inside: np.ndarray, brick: BrickType, centre: np.nd
     coarse = np.arange(-period / 2, period / 2, step)
     costs, grids = _costs(points, sign, n_inside, brick, coarse, centre, np.linspace(-1.5, 1.5, 13) * pixel)
     per_yaw = costs.reshape(len(coarse), -1).min(axis=1)
-    lo, hi = _longest_run(per_yaw == per_yaw.min())
-    middle = (lo + hi) // 2 % len(coarse)
-    j, k = np.unravel_index(int(np.argmin(costs[middle])), costs.shape[1:])
-    # fine: the whole run of best coarse yaws, and a coarse step either side of it
-    span = (hi - lo + 2) * step
-    fine_step = min(max(span / 50, math.radians(0.1)), math.radians(0.4))
-    fine = coarse[0] + (lo - 1) * step + np.arange(0.0, span + fine_step / 2, fine_step)
-    offsets = np.linspace(-0.75, 0.75, 25) * pixel
-    costs, grids = _costs(points, sign, n_inside, brick, fine, grids[middle, j, k], offsets)
-    best = costs.min()
-    t, j, k = np.nonzero(costs == best)
-    mean_yaw = float(np.mean(fine[t]))
-    mean_yaw = (mean_yaw + period / 2) % period - period / 2
-    centres = grids[t, j, k]
+    candidates = []
+    for lo, hi in _runs(per_yaw <= per_yaw.min() + 1):
+        middle = (lo + hi) // 2 % len(coarse)
+        j, k = np.unravel_index(int(np.argmin(costs[middle])), costs.shape[1:])
+        # the whole run of good coarse yaws, and a coarse step either side of it
+        span = (hi - lo + 2) * step
+        yaws = coarse[0] + (lo - 1) * step + np.arange(0.0, span + 1e-9, min(max(span / 50, math.radians(0.1)),
+                                                                               math.radians(0.4)))
+        candidates.append(_best_set(points, sign, n_inside, brick, yaws, grids[middle, j, k],
+                                    np.linspace(-0.75, 0.75, 25) * pixel))
+    best, yaws, centres = min(candidates, key=lambda c: (c[0], -len(c[1])))
+    # last pass: finer still around what the image allows
+    margin = math.radians(0.5)
+    around = np.linspace(yaws.min() - margin, yaws.max() + margin,
+                         min(41, int((yaws.max() - yaws.min() + 2 * margin) / math.radians(0.1)) + 1))
+    final = _best_set(points, sign, n_inside, brick, around, centres.mean(axis=0),
+                      np.linspace(-0.3, 0.3, 25) * pixel)
+    if final[0] <= best:
+        best, yaws, centres = final
+    mean_yaw = (float(np.mean(yaws)) + period / 2) % period - period / 2
     return int(best), mean_yaw, (float(centres[:, 0].mean()), float(centres[:, 1].mean()))
 
 
-def _longest_run(flags: np.ndarray) -> tuple[int, int]:
-    """First and last index (the last may exceed the length: the run wraps) of the longest
-    circular run of True in ``flags``."""
+def _best_set(points: np.ndarray, sign: np.ndarray, n_inside: int, brick: BrickType, yaws: np.ndarray,
+              centre: np.ndarray, offsets: np.ndarray) -> tuple[int, np.ndarray, np.ndarray]:
+    """Least misfit over the grid, with the yaws and centres of every candidate reaching it."""
+    costs, grids = _costs(points, sign, n_inside, brick, yaws, centre, offsets)
+    best = int(costs.min())
+    t, j, k = np.nonzero(costs == best)
+    return best, yaws[t], grids[t, j, k]
+
+
+def _runs(flags: np.ndarray) -> list[tuple[int, int]]:
+    """(first, last) index of every circular run of True in ``flags``; ``last`` may exceed
+    the length when the run wraps round."""
     n = len(flags)
     if flags.all():
-        return 0, n - 1
+        return [(0, n - 1)]
     start = int(np.argmin(flags))  # a False: no run crosses it
-    best, run_start = (0, 0, 0), None
+    runs, run_start = [], None
     for i in range(start + 1, start + n + 1):
-        if flags[i % n]:
+        if flags[i % n] and i < start + n:
             run_start = i if run_start is None else run_start
         elif run_start is not None:
-            if i - run_start > best[0]:
-                best = (i - run_start, run_start, i - 1)
+            runs.append((run_start, i - 1))
             run_start = None
-    return best[1], best[2]
+    return runs
 
 
 def _costs(points: np.ndarray, sign: np.ndarray, n_inside: int, brick: BrickType, yaws: np.ndarray,
