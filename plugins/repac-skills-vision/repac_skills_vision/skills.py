@@ -96,7 +96,7 @@ class DetectBricks(PrimitiveSkill):
         board = _board(self)
         if board is not None:
             ids = write_detections(board, bricks, self.region, self.parameters["location"])
-            for brick, object_id in zip(bricks, ids):
+            for brick, object_id in zip(bricks, ids, strict=True):
                 brick["id"] = object_id
         self.results.update(count=len(bricks), bricks=bricks, unresolved=len(self.detection.rejected))
         return True
