@@ -136,6 +136,15 @@ def _domain_check(manager: SkillsManager, args: argparse.Namespace) -> int:
     return 1 if problems else 0
 
 
+def _add_market_commands(commands: Any) -> None:
+    """The marketplace and skill-author commands (``repac market ...``, ``repac skill new``)."""
+    try:
+        from .market.cli import add_commands
+    except ImportError:  # the marketplace package is optional while it is being built
+        return
+    add_commands(commands)
+
+
 Handler = Callable[[SkillsManager, argparse.Namespace], int]
 
 
@@ -178,6 +187,8 @@ def build_parser(manager: SkillsManager) -> argparse.ArgumentParser:
     check = domain_commands.add_parser("check", help="list mismatches between a domain and the skills")
     check.add_argument("domain", help="the PDDL domain file")
     check.set_defaults(handler=_domain_check)
+
+    _add_market_commands(commands)
 
     def register(name: str, help: str, configure: Callable[[argparse.ArgumentParser], Any],
                  handler: Handler) -> None:
