@@ -301,7 +301,11 @@ def run_stage2(manager: Any, args: argparse.Namespace) -> int:
     if getattr(args, "fresh", False):
         _remove_state(state)
     continuing = state.exists()
-    app, cell = make_application(manager, state, data)
+    try:
+        app, cell = make_application(manager, state, data)
+    except RepacError as error:  # no cell plugin, an unusable blackboard file, ...
+        print(f"stage 2: {error}", file=sys.stderr)
+        return 2
     try:
         stage = Stage2(app, cell, data, out)
         try:

@@ -131,3 +131,12 @@ def test_the_stage2_run_refuses_products_it_cannot_build(manager, state, capsys)
     assert run_stage2(manager, args) == 1
     assert "unknown product 'gazebo'" in capsys.readouterr().err
     assert Blackboard.load(state).to_json() == saved
+
+
+def test_a_file_that_is_not_a_blackboard_is_refused(manager, tmp_path, capsys):
+    state = tmp_path / "notes.sqlite"
+    state.write_text("not a database", encoding="utf-8")
+    args = argparse.Namespace(state=str(state), product=None, fresh=False, data_dir=None, out=lambda text: None)
+    assert run_stage2(manager, args) == 2
+    assert "not a repac blackboard file" in capsys.readouterr().err
+    assert state.read_text(encoding="utf-8") == "not a database"
