@@ -113,11 +113,12 @@ class BrickDetector:
             top = (np.abs(height - layer * self.catalogue.body_height) <= self.height_tolerance) & in_region
             labels, count = ndimage.label(top, structure=_EIGHT)
             for index, box in enumerate(ndimage.find_objects(labels), start=1):
-                self._blob(frame, rays, origin, labels, index, box, z_top, layer, gain, region, result)
+                self._blob(frame, rays, origin, points, labels, index, box, z_top, layer, gain, region, result)
         return result
 
     # -- one blob --------------------------------------------------------------------
-    def _blob(self, frame: Any, rays: np.ndarray, origin: np.ndarray, labels: np.ndarray, index: int,
+    def _blob(self, frame: Any, rays: np.ndarray, origin: np.ndarray, points: np.ndarray, labels: np.ndarray,
+              index: int,
               box: tuple[slice, slice], z_top: float, layer: int, gain: np.ndarray, region: Region | None,
               result: DetectionResult) -> None:
         height, width = labels.shape
@@ -138,7 +139,8 @@ class BrickDetector:
             result.rejected.append(Rejected(tuple(centre), int(window.sum()), "cut by the image border"))
             return
         candidates = [t for t in self.catalogue.types if 1 / 1.6 < area / t.area < 1.6] or list(self.catalogue.types)
-        fits = [(_fit(crossings.reshape(-1, 2), window.ravel(), t, centre, pixel), t) for t in candidates]
+        xy, inside, grow = self._constraints(points[rows, cols], labels[rows, cols], index, crossings, z_top)
+        fits = [(_fit(xy, inside, t, centre, pixel, grow), t) for t in candidates]
         (misfit, yaw, xy), brick = min(fits, key=lambda f: (f[0][0], abs(f[1].area - area)))
         if misfit > self.max_misfit:
             reason = f"{misfit} pixels unexplained by one brick (touching or occluded bricks?)"
@@ -157,6 +159,29 @@ class BrickDetector:
             position=(float(xy[0]), float(xy[1]), float(z_top - brick.half_z)), yaw=float(yaw),
             brick_type=brick.name, colour=self._palette_names[best], pixels=int(window.sum()),
             misfit=int(misfit), colour_distance=float(distances[best]), layer=layer))
+
+    def _constraints(self, points: np.ndarray, labels: np.ndarray, index: int, crossings: np.ndarray,
+                     z_top: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Labelled plane points of a window, plus the brick's own side-face points.
+
+        Every pixel gives its ray's crossing of the top plane, inside the rectangle
+        exactly when the pixel is top face. A pixel seeing a side face of this
+        brick also gives a point (from its depth) on the rectangle's edge: inside the
+        rectangle grown by a hair and outside it shrunk by a hair. Side faces show
+        only off the optical axis, a fraction of a pixel wide, but each one pins an
+        edge far more tightly than the top-face pixels do.
+        """
+        mine = labels == index
+        height = points[..., 2] - (z_top - self.catalogue.body_height)
+        side = (height > 0.0005) & (height < self.catalogue.body_height - 2 * self.height_tolerance)
+        side &= ndimage.binary_dilation(mine, _EIGHT, iterations=2)
+        side &= ~ndimage.binary_dilation((labels != 0) & ~mine, _EIGHT, iterations=3)
+        edge = points[side][:, :2]
+        eps = 0.0001
+        xy = np.concatenate([crossings.reshape(-1, 2), edge, edge])
+        inside = np.concatenate([mine.ravel(), np.ones(len(edge), bool), np.zeros(len(edge), bool)])
+        grow = np.concatenate([np.zeros(mine.size), np.full(len(edge), eps), np.full(len(edge), -eps)])
+        return xy, inside, grow
 
     def _colour_gain(self, rgb: np.ndarray, z: np.ndarray, table_z: float, mask: np.ndarray) -> np.ndarray:
         """Per-channel rendering gain measured on the table, when its true colour is known."""
@@ -218,7 +243,7 @@ def _inside(x: np.ndarray, y: np.ndarray, region: Region | None, margin: float) 
 
 # -- the footprint fit -------------------------------------------------------------------
 def _fit(points: np.ndarray, inside: np.ndarray, brick: BrickType, centre: np.ndarray,
-         pixel: float) -> tuple[int, float, tuple[float, float]]:
+         pixel: float, grow: np.ndarray | None = None) -> tuple[int, float, tuple[float, float]]:
     """Best (misfit, yaw, (x, y)) of ``brick``'s rectangle for labelled plane points.
 
     Coarse: the whole symmetry range in 2 degree steps, +-1.5 pixels in 1/4 pixel
@@ -235,13 +260,14 @@ def _fit(points: np.ndarray, inside: np.ndarray, brick: BrickType, centre: np.nd
     distance = np.linalg.norm(points - centre, axis=1)
     keep = np.where(inside, distance > brick.half_y - reach,
                     distance < math.hypot(brick.half_x, brick.half_y) + reach)
-    points, inside = points[keep], inside[keep]
+    grow = np.zeros(len(points)) if grow is None else grow
+    points, inside, grow = points[keep], inside[keep], grow[keep].astype(np.float32)
     sign = np.where(inside, -1.0, 1.0).astype(np.float32)
     n_inside = int(inside.sum())
     period = brick.symmetry
     step = math.radians(2.0)
     coarse = np.arange(-period / 2, period / 2, step)
-    costs, grids = _costs(points, sign, n_inside, brick, coarse, centre, np.linspace(-1.5, 1.5, 13) * pixel)
+    costs, grids = _costs(points, grow, sign, n_inside, brick, coarse, centre, np.linspace(-1.5, 1.5, 13) * pixel)
     per_yaw = costs.reshape(len(coarse), -1).min(axis=1)
     candidates = []
     for lo, hi in _runs(per_yaw <= per_yaw.min() + 1):
@@ -251,14 +277,14 @@ def _fit(points: np.ndarray, inside: np.ndarray, brick: BrickType, centre: np.nd
         span = (hi - lo + 2) * step
         yaws = coarse[0] + (lo - 1) * step + np.arange(0.0, span + 1e-9, min(max(span / 50, math.radians(0.1)),
                                                                                math.radians(0.4)))
-        candidates.append(_best_set(points, sign, n_inside, brick, yaws, grids[middle, j, k],
+        candidates.append(_best_set(points, grow, sign, n_inside, brick, yaws, grids[middle, j, k],
                                     np.linspace(-0.75, 0.75, 25) * pixel))
     best, yaws, centres = min(candidates, key=lambda c: (c[0], -len(c[1])))
     # last pass: finer still around what the image allows
     margin = math.radians(0.5)
     around = np.linspace(yaws.min() - margin, yaws.max() + margin,
                          min(41, int((yaws.max() - yaws.min() + 2 * margin) / math.radians(0.1)) + 1))
-    final = _best_set(points, sign, n_inside, brick, around, centres.mean(axis=0),
+    final = _best_set(points, grow, sign, n_inside, brick, around, centres.mean(axis=0),
                       np.linspace(-0.3, 0.3, 25) * pixel)
     if final[0] <= best:
         best, yaws, centres = final
@@ -266,10 +292,10 @@ def _fit(points: np.ndarray, inside: np.ndarray, brick: BrickType, centre: np.nd
     return int(best), mean_yaw, (float(centres[:, 0].mean()), float(centres[:, 1].mean()))
 
 
-def _best_set(points: np.ndarray, sign: np.ndarray, n_inside: int, brick: BrickType, yaws: np.ndarray,
+def _best_set(points: np.ndarray, grow: np.ndarray, sign: np.ndarray, n_inside: int, brick: BrickType, yaws: np.ndarray,
               centre: np.ndarray, offsets: np.ndarray) -> tuple[int, np.ndarray, np.ndarray]:
     """Least misfit over the grid, with the yaws and centres of every candidate reaching it."""
-    costs, grids = _costs(points, sign, n_inside, brick, yaws, centre, offsets)
+    costs, grids = _costs(points, grow, sign, n_inside, brick, yaws, centre, offsets)
     best = int(costs.min())
     t, j, k = np.nonzero(costs == best)
     return best, yaws[t], grids[t, j, k]
@@ -292,7 +318,7 @@ def _runs(flags: np.ndarray) -> list[tuple[int, int]]:
     return runs
 
 
-def _costs(points: np.ndarray, sign: np.ndarray, n_inside: int, brick: BrickType, yaws: np.ndarray,
+def _costs(points: np.ndarray, grow: np.ndarray, sign: np.ndarray, n_inside: int, brick: BrickType, yaws: np.ndarray,
            centre: np.ndarray, offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Misfit for every yaw and centre offset (along the rectangle's own axes).
 
@@ -304,8 +330,8 @@ def _costs(points: np.ndarray, sign: np.ndarray, n_inside: int, brick: BrickType
     rel = points - centre
     u = rel[None, :, 0] * c[:, None] + rel[None, :, 1] * s[:, None]  # (T, N)
     v = -rel[None, :, 0] * s[:, None] + rel[None, :, 1] * c[:, None]
-    ok_u = (np.abs(u[:, :, None] - offsets[None, None, :]) <= brick.half_x).astype(np.float32)  # (T, N, J)
-    ok_v = (np.abs(v[:, :, None] - offsets[None, None, :]) <= brick.half_y).astype(np.float32)
+    ok_u = (np.abs(u[:, :, None] - offsets[None, None, :]) <= brick.half_x + grow[None, :, None]).astype(np.float32)
+    ok_v = (np.abs(v[:, :, None] - offsets[None, None, :]) <= brick.half_y + grow[None, :, None]).astype(np.float32)
     costs = n_inside + np.matmul((ok_u * sign[None, :, None]).transpose(0, 2, 1), ok_v)  # (T, J, K)
     # centre of candidate (t, j, k) in the world: centre + offset_j * axis_u + offset_k * axis_v
     gx = centre[0] + offsets[None, :, None] * c[:, None, None] - offsets[None, None, :] * s[:, None, None]
