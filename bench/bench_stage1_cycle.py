@@ -27,13 +27,12 @@ from collections import defaultdict
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np  # noqa: E402
+from repac_cell_mujoco import products  # noqa: E402
+from repac_cell_mujoco.demo import prepare  # noqa: E402
 
 from repac_core import SkillsManager  # noqa: E402
 from repac_core.app import Application  # noqa: E402
 from repac_core.task import Progress, TaskStatus  # noqa: E402
-
-from repac_cell_mujoco import products  # noqa: E402
-from repac_cell_mujoco.demo import prepare  # noqa: E402
 
 DOWN = [0.0, 1.0, 0.0, 0.0]  # tool pointing down
 

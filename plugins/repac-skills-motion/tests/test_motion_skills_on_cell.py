@@ -23,6 +23,7 @@ from typing import Any  # noqa: E402
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
+
 from repac_core import SkillsManager, State  # noqa: E402
 from repac_core.app import Application  # noqa: E402
 from repac_core.task import Task, TaskStatus  # noqa: E402
