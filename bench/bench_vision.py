@@ -34,13 +34,13 @@ import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
-from repac_core import SkillContext  # noqa: E402
+from repac_cell_mujoco.cell import MujocoCell  # noqa: E402
 from repac_skills_vision import DetectBricks  # noqa: E402
 from repac_skills_vision.detector import _plane_crossings, _rays  # noqa: E402
 from repac_skills_vision.evaluation import match, scatter_scene, unoccluded  # noqa: E402
 from scipy import ndimage  # noqa: E402
 
-from repac_cell_mujoco.cell import MujocoCell  # noqa: E402
+from repac_core import SkillContext  # noqa: E402
 
 DATA = Path(__file__).resolve().parents[1] / "domains" / "lego"
 
@@ -101,7 +101,7 @@ def run(resolution: str | None, layouts: int, bricks: int, min_distance: float, 
     skill = DetectBricks(SkillContext(robot=cell))
     region = cell.data.layout["loose"]["region"]
     look = {"x": [region["x"][0] - 0.02, region["x"][1] + 0.02], "y": [region["y"][0] - 0.02, region["y"][1] + 0.02]}
-    gap = (cell.data.cell["camera"]["pos"][2] - cell.data.table_top) / skill_fx(cell)
+    gap = (cell.data.cell["camera"]["pos"][2] - cell.data.table_top) / focal_length(cell)
     found = total = type_ok = colour_ok = extra = unresolved = touching = 0
     pos, yaw, yaw_by = [], [], {"brick_2x2": [], "brick_2x4": []}
     base_found, base_pos, base_yaw = 0, [], []
@@ -159,7 +159,7 @@ def run(resolution: str | None, layouts: int, bricks: int, min_distance: float, 
     cell.cameras.close()
 
 
-def skill_fx(cell: MujocoCell) -> float:
+def focal_length(cell: MujocoCell) -> float:
     return cell.cameras.intrinsics("overhead")[0]
 
 
