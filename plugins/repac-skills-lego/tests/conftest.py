@@ -51,7 +51,13 @@ def stage(manager, data, state):
     app.close()
 
 
-def snapshot(stage: Stage2) -> tuple[str, str, tuple[float, ...], float]:
+def _snapshot(stage: Stage2) -> tuple[str, str, tuple[float, ...], float]:
     """The blackboard (in memory and as saved in its file), the arm's joints and the simulated time."""
     on_disk = Blackboard.load(stage.board.path).to_json()
     return stage.board.to_json(), on_disk, tuple(stage.cell.joint_positions()), stage.cell.time
+
+
+@pytest.fixture
+def snapshot():
+    """``snapshot(stage)``: the blackboard (in memory and in its file), the joints, the simulated time."""
+    return _snapshot

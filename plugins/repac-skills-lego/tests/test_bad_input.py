@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 
 import pytest
-from conftest import snapshot
 from repac_core import PlanError
 from repac_core.blackboard import Blackboard
 from repac_core.task import TaskStatus
@@ -30,7 +29,7 @@ def assemble(location, brick="$assign.brick"):
             "parameters": {"brick": brick, "location": location, "gripper": "gripper"}}
 
 
-def refused(stage, bad_plan, *expected: str) -> str:
+def refused(stage, snapshot, bad_plan, *expected: str) -> str:
     """Run ``bad_plan``; check it is refused naming ``expected`` and that nothing changed."""
     before = snapshot(stage)
     with pytest.raises(PlanError) as caught:
@@ -42,49 +41,50 @@ def refused(stage, bad_plan, *expected: str) -> str:
     return message
 
 
-def test_a_plan_naming_an_unknown_object(stage):
-    message = refused(stage, plan(stage, pick("brick99", "storage_1_0")), "unknown object 'brick99'", "step 1")
+def test_a_plan_naming_an_unknown_object(stage, snapshot):
+    message = refused(stage, snapshot, plan(stage, pick("brick99", "storage_1_0")),
+                      "unknown object 'brick99'", "step 1")
     assert "brick12" in message  # the bricks it could have meant
 
 
-def test_a_later_step_naming_an_unknown_object_fails_before_the_first_moves(stage):
-    refused(stage, plan(stage, assign(), pick(), assemble("assembly_location_99")),
+def test_a_later_step_naming_an_unknown_object_fails_before_the_first_moves(stage, snapshot):
+    refused(stage, snapshot, plan(stage, assign(), pick(), assemble("assembly_location_99")),
             "step 3 ('assemble', assemble_brick)", "unknown object 'assembly_location_99'")
 
 
-def test_an_object_lacking_a_parameter_the_skill_needs(stage):
+def test_an_object_lacking_a_parameter_the_skill_needs(stage, snapshot):
     with stage.board.transaction() as tx:  # a brick someone put on the board without its pose
         tx.add("brick13", "brick", brick_type="brick_2x4", colour="blue", location="storage_9", assembled=False)
-    refused(stage, plan(stage, pick("brick13", "storage_0_0")), "'brick13'", "lacks parameter(s) 'pose'",
+    refused(stage, snapshot, plan(stage, pick("brick13", "storage_0_0")), "'brick13'", "lacks parameter(s) 'pose'",
             "pick_brick needs")
 
 
-def test_an_object_of_the_wrong_type(stage):
-    refused(stage, plan(stage, assign(), pick(), assemble("storage_1_3")),
+def test_an_object_of_the_wrong_type(stage, snapshot):
+    refused(stage, snapshot, plan(stage, assign(), pick(), assemble("storage_1_3")),
             "'storage_1_3' is a storage_slot, but assemble_brick needs a assembly_location")
 
 
-def test_a_brick_of_the_wrong_kind_for_the_assembly_location(stage):
+def test_a_brick_of_the_wrong_kind_for_the_assembly_location(stage, snapshot):
     # assembly_location_1 takes the yellow 2x4 of the stairs
-    refused(stage, plan(stage, assign("brick_2x2", "red"), pick(), assemble("assembly_location_1")),
+    refused(stage, snapshot, plan(stage, assign("brick_2x2", "red"), pick(), assemble("assembly_location_1")),
             "assembly_location_1 takes a brick_2x4, but brick12 is a brick_2x2")
 
 
-def test_a_precondition_that_does_not_hold(stage):
-    refused(stage, plan(stage, pick("brick12", "storage_1_1")),
+def test_a_precondition_that_does_not_hold(stage, snapshot):
+    refused(stage, snapshot, plan(stage, pick("brick12", "storage_1_1")),
             "precondition (brick-at ?brick ?location) is false", "brick12 is at storage_1_0")
-    refused(stage, plan(stage, assign(), pick(), pick(id="again")),
+    refused(stage, snapshot, plan(stage, assign(), pick(), pick(id="again")),
             "step 3 ('again', pick_brick)", "(gripper-free ?gripper) is false", "gripper holds brick12")
 
 
-def test_the_skill_itself_refuses_at_starting_without_the_check(stage):
+def test_the_skill_itself_refuses_at_starting_without_the_check(stage, snapshot):
     before = snapshot(stage)
     task = stage.app.run(plan(stage, pick("brick99", "storage_1_0")))  # straight to the task controller
     assert task.status is TaskStatus.FAILED and "unknown object 'brick99'" in task.failure.error
     assert snapshot(stage) == before
 
 
-def test_a_storage_that_cannot_supply_the_product(stage):
+def test_a_storage_that_cannot_supply_the_product(stage, snapshot):
     with stage.board.transaction() as tx:  # the red 2x2 bricks were taken out of the storage
         for brick, slot in (("brick12", "storage_1_0"), ("brick11", "storage_1_1")):
             tx.update(brick, location=None)

@@ -6,7 +6,6 @@ from __future__ import annotations
 import math
 
 import pytest
-from conftest import snapshot
 from repac_core import CompositeSkill, StateMachine
 from repac_core.task import TaskStatus
 
@@ -50,7 +49,7 @@ def test_pick_brick_describes_itself_as_table_2(manager):
     assert {o.type for o in assemble.description.objects} == {"brick", "assembly_location", "gripper"}
 
 
-def test_assign_target_chooses_by_type_and_colour_and_moves_nothing(stage):
+def test_assign_target_chooses_by_type_and_colour_and_moves_nothing(stage, snapshot):
     before = snapshot(stage)
     task = run(stage, assign("brick_2x2", "red", "red"), assign("brick_2x2", "", "any2x2"),
                assign("brick_2x4", "green", "green"))
