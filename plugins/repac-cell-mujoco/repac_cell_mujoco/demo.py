@@ -216,7 +216,12 @@ def handler(manager: Any, args: argparse.Namespace) -> int:
             print(f"meshcat: open {viewing.url} (bound to 127.0.0.1)", flush=True)
     wall = time.perf_counter()
     try:
-        rows = run_products(app, cell, stage, lambda c, plan: BrickPrinter(c, plan))
+        try:
+            rows = run_products(app, cell, stage, lambda c, plan: BrickPrinter(c, plan))
+        except KeyboardInterrupt:
+            if app.controller.current is not None:
+                app.controller.stop()  # brake the arm and end the plan before closing
+            raise
         wall = time.perf_counter() - wall
         if viewing and args.replay:
             urls = viewing.save(Path(args.replay))
