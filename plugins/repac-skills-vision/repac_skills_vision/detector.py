@@ -246,13 +246,14 @@ def _fit(points: np.ndarray, inside: np.ndarray, brick: BrickType, centre: np.nd
          pixel: float, grow: np.ndarray | None = None) -> tuple[int, float, tuple[float, float]]:
     """Best (misfit, yaw, (x, y)) of ``brick``'s rectangle for labelled plane points.
 
-    Coarse: the whole symmetry range in 2 degree steps, +-1.5 pixels in 1/4 pixel
-    steps. Fine: each run of coarse yaws within one pixel of the least misfit (plus
-    a step either side) in 0.1 to 0.4 degree steps, +-0.75 pixel in 1/16 pixel
-    steps; the run reaching the least misfit wins. Last: at most 41 yaws (0.1 degree
-    steps when the winners span little) and 1/40 pixel steps around the winners. The answer is the mean of every candidate with the
-    least misfit: the middle of what the image allows (the first best candidate
-    would sit at one end of it).
+    ``grow`` (m, per point) widens or narrows the rectangle for that point (side-face
+    points sit on its edge). Coarse: the whole symmetry range in 2 degree steps,
+    +-1.5 pixels in 1/4 pixel steps. Fine: each run of coarse yaws within one pixel
+    of the least misfit (plus a step either side) in 0.1 to 0.4 degree steps,
+    +-0.75 pixel in 1/16 pixel steps; the run reaching the least misfit wins. Last:
+    at most 41 yaws and 1/40 pixel steps around the winners. The answer is the mean
+    of every candidate with the least misfit: the middle of what the image allows
+    (the first best candidate would sit at one end of it).
     """
     # Points that every candidate rectangle holds, or none does, add the same to every
     # cost: drop them (the search moves the centre by at most 1.5 + 0.6 pixels).
