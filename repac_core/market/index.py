@@ -1,0 +1,247 @@
+"""Where the marketplace lives, reading from it, and writing to it atomically.
+
+An index is a folder (``skill-repo/``) or the URL of a server that serves one.
+Its layout::
+
+    catalogue.json                      every published skill's description
+    simple/index.html                   PEP 503 project list
+    simple/<name>/index.html            links with #sha256= and PEP 658 attributes
+    simple/<name>/<wheel>.whl
+    simple/<name>/<wheel>.whl.metadata  the wheel's METADATA (PEP 658)
+
+Writes go through :class:`IndexWriter`: every file is written to a temporary file
+in its folder and renamed over the old one, under a lock, and a failure part-way
+restores what was there, so the index is always the old one or the new one.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import html
+import os
+import re
+import socket
+import tempfile
+import urllib.error
+import urllib.parse
+import urllib.request
+from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+from .errors import IntegrityError, MarketError
+
+DEFAULT_INDEX = "skill-repo"
+INDEX_ENV = "REPAC_INDEX"
+TIMEOUT_ENV = "REPAC_INDEX_TIMEOUT"
+DEFAULT_TIMEOUT = 10.0
+CATALOGUE = "catalogue.json"
+SIMPLE = "simple"
+_CHUNK = 1 << 16
+
+
+def resolve_location(spec: str | None = None) -> str:
+    """``spec``, else ``$REPAC_INDEX``, else ``skill-repo/`` under the working directory."""
+    return spec or os.environ.get(INDEX_ENV) or DEFAULT_INDEX
+
+
+def default_timeout() -> float:
+    try:
+        return float(os.environ.get(TIMEOUT_ENV, DEFAULT_TIMEOUT))
+    except ValueError:
+        return DEFAULT_TIMEOUT
+
+
+class Index:
+    """A marketplace index, on disk or behind an HTTP URL; reads only."""
+
+    def __init__(self, location: str | Path | None = None, timeout: float | None = None) -> None:
+        text = resolve_location(str(location) if location is not None else None)
+        self.remote = urllib.parse.urlsplit(text).scheme in ("http", "https")
+        self.location = text.rstrip("/") + "/" if self.remote else str(Path(text).resolve())
+        self.timeout = default_timeout() if timeout is None else timeout
+
+    def __str__(self) -> str:
+        return self.location
+
+    @property
+    def path(self) -> Path:
+        if self.remote:
+            raise MarketError(f"{self.location} is a server: publishing needs the index folder itself")
+        return Path(self.location)
+
+    def url(self, relative: str) -> str:
+        """Where ``relative`` is: a URL for a server, a path for a folder."""
+        if self.remote:
+            return urllib.parse.urljoin(self.location, urllib.parse.quote(relative))
+        return str(Path(self.location, relative))
+
+    def check(self) -> None:
+        """Raise a clear error when the index folder is missing (servers are checked on use)."""
+        if not self.remote and not Path(self.location).is_dir():
+            raise MarketError(f"no marketplace index at {self.location}: the folder does not exist "
+                              f"(publish there first, or name another with --index or ${INDEX_ENV})")
+
+    def read(self, relative: str) -> bytes:
+        """The bytes of ``relative``; errors name the index and the file."""
+        with self._open(relative) as (stream, _size):
+            return b"".join(iter(lambda: stream.read(_CHUNK), b""))
+
+    def download(self, relative: str, target: Path, progress: Callable[[int, int], None] | None = None) -> str:
+        """Copy ``relative`` to ``target``; returns the sha256 of what was written."""
+        digest = hashlib.sha256()
+        done = 0
+        with self._open(relative) as (stream, size), open(target, "wb") as out:
+            while chunk := self._read_chunk(stream, relative):
+                digest.update(chunk)
+                out.write(chunk)
+                done += len(chunk)
+                if progress:
+                    progress(done, size)
+        return digest.hexdigest()
+
+    def _read_chunk(self, stream: Any, relative: str) -> bytes:
+        try:
+            return stream.read(_CHUNK)
+        except (TimeoutError, socket.timeout) as error:
+            raise MarketError(f"{self.url(relative)}: the marketplace stopped answering "
+                              f"(no data for {self.timeout:g} s)") from error
+
+    @contextmanager
+    def _open(self, relative: str) -> Iterator[tuple[Any, int]]:
+        if not self.remote:
+            self.check()
+            path = Path(self.location, relative)
+            try:
+                stream = open(path, "rb")
+            except FileNotFoundError as error:
+                raise MarketError(f"{path}: not in the marketplace index") from error
+            except OSError as error:
+                raise MarketError(f"{path}: cannot read: {error.strerror or error}") from error
+            with stream:
+                yield stream, path.stat().st_size
+            return
+        url = self.url(relative)
+        try:
+            response = urllib.request.urlopen(url, timeout=self.timeout)  # noqa: S310 - http(s) only
+        except urllib.error.HTTPError as error:
+            raise MarketError(f"{url}: the marketplace answered {error.code} {error.reason}") from error
+        except (TimeoutError, socket.timeout) as error:
+            raise MarketError(f"{url}: the marketplace did not answer within {self.timeout:g} s") from error
+        except urllib.error.URLError as error:
+            reason = error.reason
+            if isinstance(reason, (TimeoutError, socket.timeout)):
+                raise MarketError(f"{url}: the marketplace did not answer within {self.timeout:g} s") from error
+            raise MarketError(f"{url}: cannot reach the marketplace: {reason}") from error
+        except OSError as error:
+            raise MarketError(f"{url}: cannot reach the marketplace: {error}") from error
+        with response:
+            yield response, int(response.headers.get("Content-Length") or 0)
+
+    def project_hashes(self, project: str) -> dict[str, str]:
+        """File name -> sha256 from the project's PEP 503 page (the index's word on each file)."""
+        text = self.read(f"{SIMPLE}/{project}/index.html").decode("utf-8", "replace")
+        return {html.unescape(m["file"]): m["hash"].lower() for m in _LINK.finditer(text)}
+
+
+_LINK = re.compile(r'<a\s[^>]*href="(?P<file>[^"#]+)#sha256=(?P<hash>[0-9a-fA-F]{64})"')
+
+
+# -- PEP 503 pages --------------------------------------------------------------------
+def _page(title: str, links: Iterable[str]) -> bytes:
+    body = "\n".join(links)
+    return (f'<!DOCTYPE html>\n<html>\n<head>\n<meta name="pypi:repository-version" content="1.0">\n'
+            f"<title>{html.escape(title)}</title>\n</head>\n<body>\n<h1>{html.escape(title)}</h1>\n"
+            f"{body}\n</body>\n</html>\n").encode()
+
+
+def root_page(projects: Iterable[str]) -> bytes:
+    """``simple/index.html``: one link per project (normalised names, PEP 503)."""
+    return _page("Simple index", (f'<a href="{html.escape(p)}/">{html.escape(p)}</a><br>' for p in sorted(projects)))
+
+
+def project_page(project: str, files: Iterable[dict[str, str]]) -> bytes:
+    """``simple/<project>/index.html``; each file: name, sha256, metadata_sha256, requires_python."""
+    links = []
+    for f in files:
+        attributes = f' data-dist-info-metadata="sha256={f["metadata_sha256"]}"' \
+                     f' data-core-metadata="sha256={f["metadata_sha256"]}"'
+        if f.get("requires_python"):
+            attributes += f' data-requires-python="{html.escape(f["requires_python"])}"'
+        name = html.escape(f["name"])
+        links.append(f'<a href="{name}#sha256={f["sha256"]}"{attributes}>{name}</a><br>')
+    return _page(f"Links for {project}", links)
+
+
+# -- atomic writes ------------------------------------------------------------------------
+class IndexWriter:
+    """Stage files, then put them all in place at once (under a lock), or none of them."""
+
+    def __init__(self, root: Path) -> None:
+        self.root = root
+        self._staged: list[tuple[Path, Path]] = []  # (temporary file, target)
+
+    def stage(self, relative: str, data: bytes, new: bool = False) -> None:
+        """Write ``data`` beside its target; ``new=True`` refuses to replace an existing file."""
+        target = self.root / relative
+        if new and target.exists():
+            raise MarketError(f"{target} already exists: published files are never replaced")
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+        with os.fdopen(fd, "wb") as out:
+            out.write(data)
+            out.flush()
+            os.fsync(out.fileno())
+        os.chmod(name, 0o644)
+        self._staged.append((Path(name), target))
+
+    def commit(self) -> None:
+        """Rename every staged file over its target; on failure restore the old files."""
+        done: list[tuple[Path, bytes | None]] = []
+        try:
+            for temporary, target in self._staged:
+                old = target.read_bytes() if target.exists() else None
+                os.replace(temporary, target)
+                done.append((target, old))
+        except BaseException:
+            for target, old in reversed(done):
+                if old is None:
+                    target.unlink(missing_ok=True)
+                else:
+                    target.write_bytes(old)
+            raise
+        finally:
+            self.discard()
+
+    def discard(self) -> None:
+        for temporary, _ in self._staged:
+            temporary.unlink(missing_ok=True)
+        self._staged.clear()
+
+
+@contextmanager
+def locked(root: Path) -> Iterator[None]:
+    """Hold the index's lock file, so two publishers never interleave their writes."""
+    root.mkdir(parents=True, exist_ok=True)
+    with open(root / ".lock", "a+b") as lock:
+        try:
+            import fcntl
+        except ImportError:  # Windows: no advisory locks; publishing there is single-user
+            yield
+            return
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
+
+
+def sha256_of(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def check_hash(expected: str, actual: str, what: str) -> None:
+    if expected.lower() != actual.lower():
+        raise IntegrityError(f"{what}: sha256 mismatch: the index says {expected}, the file is {actual} "
+                             "(the file was changed after publishing; it is not installed)")

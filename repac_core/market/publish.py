@@ -1,0 +1,215 @@
+"""``repac market publish``: build skill packages into wheels and add them to the index.
+
+Every package is built (``pip wheel``) and its descriptions read (in a subprocess
+that loads the wheel's entry points) before anything is written; then all of them
+are added in one atomic step. Any refusal leaves the index as it was.
+"""
+
+from __future__ import annotations
+
+import email.parser
+import json
+import shutil
+import subprocess
+import sys
+import tempfile
+import zipfile
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+
+from packaging.requirements import InvalidRequirement, Requirement
+from packaging.utils import canonicalize_name
+from packaging.version import InvalidVersion, Version
+
+from .catalogue import Catalogue, Release
+from .errors import MarketError, PublishError
+from .index import CATALOGUE, SIMPLE, Index, IndexWriter, locked, project_page, root_page, sha256_of
+
+Say = Callable[[str], None]
+_IGNORED = shutil.ignore_patterns("build", "dist", "*.egg-info", "__pycache__", ".git", ".nox", ".venv",
+                                  ".pytest_cache", ".ruff_cache", "*.pyc")
+BUILD_TIMEOUT = 600
+DESCRIBE_TIMEOUT = 180
+
+
+@dataclass
+class Built:
+    """A package built and inspected, ready to be added."""
+
+    source: Path
+    wheel: Path
+    metadata: bytes
+    release: Release
+
+
+def build_wheel(source: Path, out: Path, isolation: bool = True) -> Path:
+    """Build ``source`` into one wheel in ``out`` with pip (from a clean copy of the tree)."""
+    if not source.is_dir():
+        raise PublishError(str(source), "not a folder")
+    if not (source / "pyproject.toml").exists() and not (source / "setup.py").exists():
+        raise PublishError(str(source), "no pyproject.toml (or setup.py): not a Python package")
+    tree = out / "src"
+    shutil.copytree(source, tree, ignore=_IGNORED)  # stale build/ and egg-info never leak in
+    command = [sys.executable, "-m", "pip", "wheel", "--no-deps", "--disable-pip-version-check",
+               "-q", "-w", str(out / "wheel"), str(tree)]
+    if not isolation:
+        command.insert(4, "--no-build-isolation")
+    try:
+        result = subprocess.run(command, capture_output=True, text=True, timeout=BUILD_TIMEOUT)
+    except subprocess.TimeoutExpired as error:
+        raise PublishError(str(source), f"the build took longer than {BUILD_TIMEOUT} s") from error
+    wheels = sorted((out / "wheel").glob("*.whl"))
+    if result.returncode != 0 or len(wheels) != 1:
+        tail = "\n    ".join((result.stdout + result.stderr).strip().splitlines()[-15:])
+        raise PublishError(str(source), f"the package does not build (pip wheel exited {result.returncode}):"
+                                        f"\n    {tail}")
+    return wheels[0]
+
+
+def read_metadata(wheel: Path) -> bytes:
+    """The wheel's ``*.dist-info/METADATA``."""
+    with zipfile.ZipFile(wheel) as archive:
+        names = [n for n in archive.namelist() if n.count("/") == 1 and n.endswith(".dist-info/METADATA")]
+        if len(names) != 1:
+            raise PublishError(wheel.name, "the wheel has no (or more than one) .dist-info/METADATA")
+        return archive.read(names[0])
+
+
+def describe_wheel(wheel: Path, work: Path) -> dict:
+    """What the wheel's ``repac`` entry points register, read in a subprocess."""
+    unpacked = work / "unpacked"
+    with zipfile.ZipFile(wheel) as archive:
+        archive.extractall(unpacked)
+    out = work / "described.json"
+    command = [sys.executable, "-m", "repac_core.market._describe", str(unpacked), str(out)]
+    try:
+        result = subprocess.run(command, capture_output=True, text=True, timeout=DESCRIBE_TIMEOUT,
+                                cwd=work)
+    except subprocess.TimeoutExpired as error:
+        raise PublishError(wheel.name, f"loading its entry points took longer than {DESCRIBE_TIMEOUT} s") from error
+    if result.returncode != 0 or not out.exists():
+        raise PublishError(wheel.name, f"reading its skills failed:\n{result.stderr.strip()[-2000:]}")
+    return json.loads(out.read_text(encoding="utf-8"))
+
+
+def inspect(source: Path, work: Path, isolation: bool = True, allow_no_skills: bool = False) -> Built:
+    """Build and describe one package; raises :class:`PublishError` with the reason."""
+    wheel = build_wheel(source, work, isolation)
+    metadata = read_metadata(wheel)
+    headers = email.parser.BytesParser().parsebytes(metadata, headersonly=True)
+    name, version = headers.get("Name", ""), headers.get("Version", "")
+    label = f"{name} {version} ({source})"
+    try:
+        Version(version)
+    except InvalidVersion as error:
+        raise PublishError(label, f"version {version!r} is not a PEP 440 version") from error
+    found = describe_wheel(wheel, work)
+    if found.get("problems"):
+        raise PublishError(label, "; ".join(found["problems"]))
+    if not found.get("entry_points"):
+        raise PublishError(label, "it has no entry point in the 'repac' group, so repac would never load it "
+                                  "(add [project.entry-points.repac] to its pyproject.toml)")
+    provides = found.get("provides", {})
+    if not found.get("skills") and not (allow_no_skills and provides):
+        what = "; ".join(f"{k}: {', '.join(v)}" for k, v in provides.items())
+        hint = f" (it registers {what}: publish it with --allow-no-skills to offer it as a supporting plugin)" \
+            if what else ""
+        raise PublishError(label, f"the package registers no skills{hint}")
+    requires = tuple(headers.get_all("Requires-Dist") or ())
+    data = wheel.read_bytes()
+    release = Release.from_dict({
+        "name": name, "version": version, "summary": headers.get("Summary", ""), "wheel": wheel.name,
+        "sha256": sha256_of(data), "size": len(data), "requires_core": requires_core(requires),
+        "requires_python": headers.get("Requires-Python", ""), "requires_dist": list(requires),
+        "skills": found.get("skills", []), "provides": provides,
+        "published": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+    }, label)
+    return Built(source, wheel, metadata, release)
+
+
+def requires_core(requires: Sequence[str]) -> str:
+    """The specifier of the ``repac`` requirement among ``Requires-Dist`` ("" when none)."""
+    for text in requires:
+        try:
+            requirement = Requirement(text)
+        except InvalidRequirement:
+            continue
+        if canonicalize_name(requirement.name) == "repac" and (
+                requirement.marker is None or requirement.marker.evaluate({"extra": ""})):
+            return str(requirement.specifier)
+    return ""
+
+
+def _check_new(catalogue: Catalogue, release: Release, label: str) -> None:
+    if catalogue.find(release.name, release.version):
+        raise PublishError(label, f"version {release.version} is already published; published versions are "
+                                  "immutable: raise the version in pyproject.toml")
+    for skill in release.skills:
+        owners = {r.project for r in catalogue.skill_releases(skill.name)} - {release.project}
+        if owners:
+            raise PublishError(label, f"skill {skill.name!r} is already offered by {', '.join(sorted(owners))}; "
+                                      "skill names are unique in a marketplace")
+
+
+def publish(paths: Sequence[str | Path], index: Index, say: Say = print, isolation: bool = True,
+            allow_no_skills: bool = False, skip_existing: bool = False) -> list[Release]:
+    """Publish every package in ``paths`` into the folder index, all or none."""
+    root = index.path
+    if not root.exists():
+        say(f"creating a new marketplace index at {root}")
+    with tempfile.TemporaryDirectory(prefix="repac-publish-") as tmp, locked(root):
+        catalogue = Catalogue.load(index)
+        built: list[Built] = []
+        for number, path in enumerate(paths, 1):
+            source = Path(path).resolve()
+            say(f"[{number}/{len(paths)}] building {source} ...")
+            item = inspect(source, Path(tmp, str(number)), isolation, allow_no_skills)
+            release = item.release
+            label = f"{release} ({source})"
+            if skip_existing and catalogue.find(release.name, release.version):
+                say(f"[{number}/{len(paths)}] {release}: already published, skipped")
+                continue
+            _check_new(catalogue, release, label)
+            catalogue.add(release)
+            built.append(item)
+            skills = ", ".join(s.name for s in release.skills) or "no skills"
+            say(f"[{number}/{len(paths)}] {release}: {skills}")
+        if built:
+            _write(root, catalogue, built)
+    for item in built:
+        say(f"published {item.release} -> {root / item.release.wheel_path}")
+    return [b.release for b in built]
+
+
+def _write(root: Path, catalogue: Catalogue, built: list[Built]) -> None:
+    writer = IndexWriter(root)
+    try:
+        for item in built:
+            release = item.release
+            writer.stage(release.wheel_path, item.wheel.read_bytes(), new=True)
+            writer.stage(release.wheel_path + ".metadata", item.metadata, new=True)
+        for project in sorted({b.release.project for b in built}):
+            files = [{"name": r.wheel, "sha256": r.sha256, "requires_python": r.requires_python,
+                      "metadata_sha256": sha256_of(_metadata_of(root, r, built))}
+                     for r in catalogue.projects[project]]
+            writer.stage(f"{SIMPLE}/{project}/index.html", project_page(project, files))
+        writer.stage(f"{SIMPLE}/index.html", root_page(catalogue.projects))
+        writer.stage(CATALOGUE, catalogue.to_json())  # last: the catalogue names only files in place
+    except BaseException:
+        writer.discard()
+        raise
+    writer.commit()
+
+
+def _metadata_of(root: Path, release: Release, built: list[Built]) -> bytes:
+    for item in built:
+        if item.release is release:
+            return item.metadata
+    path = root / (release.wheel_path + ".metadata")
+    try:
+        return path.read_bytes()
+    except OSError as error:
+        raise MarketError(f"{path}: missing from the index (restore it, or remove {release} "
+                          "from the catalogue)") from error
