@@ -32,7 +32,7 @@ from .values import assignable, check_value
 
 Describe = Callable[[str], SkillDescription]
 _REF = re.compile(r"^\$([A-Za-z_][A-Za-z0-9_-]*)\.([A-Za-z_][A-Za-z0-9_]*)$")
-_STEP_KEYS = {"id", "skill", "parameters", "description"}
+_STEP_KEYS = {"id", "skill", "parameters", "description", "metadata"}
 
 
 @dataclass(frozen=True)
@@ -52,6 +52,7 @@ class Step:
     skill: str
     parameters: Mapping[str, Any] = field(default_factory=dict)
     description: str = ""
+    metadata: Mapping[str, Any] = field(default_factory=dict)  # free data for tools; repac ignores it
 
     def resolve(self, results: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
         """The parameters with references replaced by earlier steps' results."""
@@ -65,6 +66,7 @@ class ActionPlan:
     steps: tuple[Step, ...]
     source: str = "<plan>"
     description: str = ""
+    metadata: Mapping[str, Any] = field(default_factory=dict)  # free data for tools; repac ignores it
 
     @property
     def skills(self) -> list[str]:
@@ -90,7 +92,7 @@ def parse_plan(data: Any, describe: Describe, source: str = "<plan>", default_na
         data = {"steps": data}
     if not isinstance(data, dict):
         raise PlanError(source, ["expected a mapping with 'steps' (or a list of steps)"])
-    unknown = set(data) - {"name", "description", "steps"}
+    unknown = set(data) - {"name", "description", "steps", "metadata"}
     if unknown:
         raise PlanError(source, [f"unknown key(s) {', '.join(sorted(map(str, unknown)))}"])
     raw_steps = data.get("steps")
@@ -100,7 +102,11 @@ def parse_plan(data: Any, describe: Describe, source: str = "<plan>", default_na
     steps = tuple(checker.step(index, raw) for index, raw in enumerate(raw_steps))
     if checker.problems:
         raise PlanError(source, checker.problems)
-    return ActionPlan(str(data.get("name", default_name)), steps, source, str(data.get("description", "")))
+    metadata = data.get("metadata") or {}
+    if not isinstance(metadata, dict):
+        raise PlanError(source, ["'metadata' must be a mapping"])
+    return ActionPlan(str(data.get("name", default_name)), steps, source, str(data.get("description", "")),
+                      metadata)
 
 
 class _Checker:
@@ -138,7 +144,11 @@ class _Checker:
             params = {}
         checked = self.parameters(where, description, params) if description else dict(params)
         self.earlier[step_id] = description
-        return Step(step_id, skill, checked, str(raw.get("description", "")))
+        metadata = raw.get("metadata") or {}
+        if not isinstance(metadata, dict):
+            self.problems.append(f"{where}: field 'metadata': expected a mapping")
+            metadata = {}
+        return Step(step_id, skill, checked, str(raw.get("description", "")), metadata)
 
     def parameters(self, where: str, description: SkillDescription, params: dict) -> dict[str, Any]:
         declared = {p.name: p for p in description.all_parameters}

@@ -63,6 +63,14 @@ class Skill:
         self._drive = threading.Lock()
         self._observers: list[Observer] = list(self.context.observers)
 
+    @property
+    def blackboard(self) -> Any:
+        """The configured blackboard (stage 2 and 3); a clear error when there is none."""
+        binding = self.context.services.get("blackboard")
+        if binding is None:
+            raise RepacError(f"skill {self.name!r} needs a blackboard: configure expansion stage 2 or higher")
+        return binding.board
+
     # -- observing -------------------------------------------------------------
     @property
     def state(self) -> State:
@@ -282,7 +290,7 @@ class PrimitiveSkill(Skill):
             return True
         done = self.motion.step()
         if done and self.motion.error:
-            raise RepacError(self.motion.error)
+            raise RepacError(f"{self.name}: {self.motion.error}")
         return done
 
     def on_holding(self) -> bool | None:

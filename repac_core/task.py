@@ -191,9 +191,13 @@ class TaskController:
             return True
 
     def _drive(self, task: Task, skill: Skill) -> State:
+        step, execute, paced = skill.step, State.EXECUTE, skill.cycle_time > 0
         while True:
-            self._apply_request(task, skill)
-            state = skill.step()
+            if task._request is not None:
+                self._apply_request(task, skill)
+            state = step()
+            if state is execute and not paced:  # the hot path: one motion cycle after another
+                continue
             if state in RESTING:
                 return state
             if state is State.HELD:

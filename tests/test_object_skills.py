@@ -130,3 +130,10 @@ def test_the_builtin_blackboard_component_keeps_its_file(tmp_path):
     app.close()
     assert task.status is TaskStatus.DONE, task.failure
     assert Blackboard.load(path).get("brick1")["at"] == "loc1"
+
+
+def test_skills_reach_the_blackboard_or_hear_what_to_configure(board):
+    app = _app(board)
+    assert app.manager.create("counter", app.context).blackboard is board
+    with pytest.raises(Exception, match="needs a blackboard: configure expansion stage 2"):
+        Counter().blackboard

@@ -156,3 +156,11 @@ def test_abort_from_another_thread_fails_the_task(app):
     assert task.wait(5) is TaskStatus.FAILED
     assert task.failure.state == "ABORTED" and "task aborted" in task.failure.error
     Blocker.release.set()
+
+
+def test_plans_may_carry_metadata_for_tools(app):
+    plan = app.parse_plan({"metadata": {"product": "tower"},
+                           "steps": [{"skill": "counter", "metadata": {"brick": "b1"}}]})
+    assert plan.metadata == {"product": "tower"} and plan.steps[0].metadata == {"brick": "b1"}
+    with pytest.raises(PlanError, match="step 1 \\('step1'\\): field 'metadata': expected a mapping"):
+        app.parse_plan({"steps": [{"skill": "counter", "metadata": 3}]})
