@@ -104,7 +104,7 @@ class Index:
     def _read_chunk(self, stream: Any, relative: str) -> bytes:
         try:
             return stream.read(_CHUNK)
-        except (TimeoutError, socket.timeout) as error:
+        except TimeoutError as error:
             raise MarketError(f"{self.url(relative)}: the marketplace stopped answering "
                               f"(no data for {self.timeout:g} s)") from error
 
@@ -127,7 +127,7 @@ class Index:
             response = urllib.request.urlopen(url, timeout=self.timeout)  # noqa: S310 - http(s) only
         except urllib.error.HTTPError as error:
             raise MarketError(f"{url}: the marketplace answered {error.code} {error.reason}") from error
-        except (TimeoutError, socket.timeout) as error:
+        except TimeoutError as error:
             raise MarketError(f"{url}: the marketplace did not answer within {self.timeout:g} s") from error
         except urllib.error.URLError as error:
             reason = error.reason

@@ -16,7 +16,7 @@ import tempfile
 import zipfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 from packaging.requirements import InvalidRequirement, Requirement
@@ -124,7 +124,7 @@ def inspect(source: Path, work: Path, isolation: bool = True, allow_no_skills: b
         "sha256": sha256_of(data), "size": len(data), "requires_core": requires_core(requires),
         "requires_python": headers.get("Requires-Python", ""), "requires_dist": list(requires),
         "skills": found.get("skills", []), "provides": provides,
-        "published": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "published": datetime.now(UTC).isoformat(timespec="seconds"),
     }, label)
     return Built(source, wheel, metadata, release)
 
