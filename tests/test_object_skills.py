@@ -136,4 +136,4 @@ def test_skills_reach_the_blackboard_or_hear_what_to_configure(board):
     app = _app(board)
     assert app.manager.create("counter", app.context).blackboard is board
     with pytest.raises(Exception, match="needs a blackboard: configure expansion stage 2"):
-        Counter().blackboard
+        _ = Counter().blackboard
