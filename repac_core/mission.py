@@ -18,10 +18,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from .description import Literal, parse_literal
 from .errors import MissionError
+from .files import read_yaml
 from .pddl import Domain
 
 
@@ -37,12 +36,7 @@ class Mission:
 def load_mission(path: str | Path, domain: Domain, objects: dict[str, str]) -> Mission:
     """Read and check a mission file against the domain and the KB's objects."""
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as error:
-        raise MissionError(f"{path}: cannot read the mission: {error.strerror or error}") from error
-    except yaml.YAMLError as error:
-        raise MissionError(f"{path}: not valid YAML: {error}") from error
+    data = read_yaml(path, lambda problem: MissionError(f"{path}: {problem}"), "mission")
     return parse_mission(data, domain, objects, str(path), path.stem)
 
 

@@ -24,10 +24,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from .description import SkillDescription
 from .errors import PlanError, UnknownSkillError
+from .files import read_yaml
 from .values import assignable, check_value
 
 Describe = Callable[[str], SkillDescription]
@@ -77,12 +76,7 @@ class ActionPlan:
 def load_plan(path: str | Path, describe: Describe) -> ActionPlan:
     """Read and check a plan file; raises :class:`PlanError` naming file, step and field."""
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as error:
-        raise PlanError(str(path), [f"cannot read: {error.strerror or error}"]) from error
-    except yaml.YAMLError as error:
-        raise PlanError(str(path), [f"not valid YAML: {error}"]) from error
+    data = read_yaml(path, lambda problem: PlanError(str(path), [problem]), "plan")
     return parse_plan(data, describe, source=str(path), default_name=path.stem)
 
 

@@ -27,9 +27,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from .errors import PlanningError
+from .files import read_yaml
 from .pddl import Domain
 
 RULE_KINDS = ("link", "flag", "linked", "unlinked", "same")
@@ -70,12 +69,7 @@ class SymbolMap:
     @classmethod
     def read(cls, path: str | Path, domain: Domain) -> SymbolMap:
         path = Path(path)
-        try:
-            data = yaml.safe_load(path.read_text(encoding="utf-8"))
-        except OSError as error:
-            raise PlanningError(f"{path}: cannot read the symbol map: {error.strerror or error}") from error
-        except yaml.YAMLError as error:
-            raise PlanningError(f"{path}: not valid YAML: {error}") from error
+        data = read_yaml(path, lambda problem: PlanningError(f"{path}: {problem}"), "symbol map")
         return cls.parse(data, domain, str(path))
 
     @classmethod
