@@ -88,5 +88,8 @@ camera:
   name: overhead
   pos: [0.42, 0.0, 1.75]   # m, 1 m above the table top, looking straight down
   fovy_deg: 50
-  resolution: [320, 240]   # width, height
-  # Optical frame x points to -y of the world (right in the image), y to -x.
+  resolution: [640, 480]   # width, height (at 320 x 240 a 2x2 brick is 4 x 4 pixels: yaw errors up to 13.6 deg;
+                           # at 640 x 480 detect_bricks meets its targets, repac-skills-vision README)
+  # The camera looks straight down (MuJoCo default orientation). Its optical frame
+  # (x right, y down, z forward) is the world frame turned 180 deg about x: image
+  # right = world +x, image down = world -y, forward = world -z.

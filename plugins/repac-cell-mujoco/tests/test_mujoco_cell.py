@@ -192,8 +192,10 @@ def test_camera_frame(cell: MujocoCell) -> None:
         x, y, z = (np.array(cell.brick_pose(name)[:3]) - np.array(frame.camera_pose[:3])) * [1, -1, -1]
         u, v = frame.intrinsics[0] * x / z + frame.intrinsics[2], frame.intrinsics[1] * y / z + frame.intrinsics[3]
         assert float(frame.depth[round(v), round(u)]) == pytest.approx(z - 0.0048, abs=1.5e-3), name
-    assert frame.rgb.shape == (240, 320, 3) and frame.rgb.dtype == np.uint8
-    assert frame.depth.shape == (240, 320)
+    width, height = cell.data.cell["camera"]["resolution"]
+    assert (width, height) == (640, 480)  # domains/lego/cell.yaml: what detect_bricks needs
+    assert frame.rgb.shape == (height, width, 3) and frame.rgb.dtype == np.uint8
+    assert frame.depth.shape == (height, width)
     fx, fy, cx, cy = frame.intrinsics
     # Project a free spot of the table top into the image: its depth is the
     # camera's height above the table.
@@ -212,6 +214,38 @@ def test_camera_frame(cell: MujocoCell) -> None:
     assert float(frame.depth[round(fy * y / z + cy), round(fx * x / z + cx)]) < z
     with pytest.raises(RobotError):
         cell.capture("nope")
+
+
+def test_frames_can_be_captured_from_any_thread(cell: MujocoCell) -> None:
+    """The renderer is not bound to the thread that rendered first (the task controller's
+    worker thread of each Application captures, then another one does)."""
+    import threading
+
+    frames, errors = [], []
+
+    def capture() -> None:
+        try:
+            frames.append(cell.capture("overhead"))
+        except Exception as error:  # noqa: BLE001 - reported below
+            errors.append(error)
+
+    for _ in range(2):  # two different threads, one after the other
+        worker = threading.Thread(target=capture)
+        worker.start()
+        worker.join()
+    capture()  # and the main thread after them
+    workers = [threading.Thread(target=capture) for _ in range(3)]  # and several at once (serialised)
+    for worker in workers:
+        worker.start()
+    for worker in workers:
+        worker.join()
+    assert not errors, errors
+    assert len(frames) == 6
+    assert all(np.array_equal(f.depth, frames[0].depth) for f in frames)
+    done = threading.Thread(target=cell.cameras.close)  # closing from yet another thread works too
+    done.start()
+    done.join()
+    assert cell.capture("overhead").depth.shape == frames[0].depth.shape  # and rendering again after it
 
 
 def test_installed_plugin_loads_through_the_skills_manager(data_dir) -> None:

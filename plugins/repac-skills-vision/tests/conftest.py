@@ -9,7 +9,6 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import re  # noqa: E402
 import shutil  # noqa: E402
 from collections.abc import Iterator  # noqa: E402
-from concurrent.futures import ThreadPoolExecutor  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import pytest  # noqa: E402
@@ -28,37 +27,30 @@ def manager() -> SkillsManager:
     return manager
 
 
-def rendering_on_one_thread(cell) -> Iterator:
-    """The cell, with every ``capture`` run on one thread of its own.
-
-    The cell's renderer holds an EGL context current on the thread that first
-    rendered; each Application drives its skills on a worker thread of its own,
-    so a second Application on the same cell would render on a foreign thread
-    (EGLError). Until the cell makes its context current per capture, the tests
-    keep rendering, and closing the renderer, on one thread.
-    """
-    pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="render")
-    capture = cell.capture
-    cell.capture = lambda camera: pool.submit(capture, camera).result()
-    yield cell
-    pool.submit(cell.cameras.close).result()
-    pool.shutdown()
-
-
 @pytest.fixture(scope="session")
 def cell(manager: SkillsManager) -> Iterator:
-    """The cell as it is (320 x 240 overhead camera)."""
-    yield from rendering_on_one_thread(manager.make_robot("mujoco_cell", {"data_dir": str(DATA)}))
+    """The cell as shipped (``domains/lego/cell.yaml``: 640 x 480 overhead camera).
+
+    No thread pinning: each Application drives its skills on a worker thread of
+    its own, and the cell makes its GL context current per capture.
+    """
+    cell = manager.make_robot("mujoco_cell", {"data_dir": str(DATA)})
+    assert tuple(cell.data.cell["camera"]["resolution"]) == (640, 480)
+    yield cell
+    cell.cameras.close()
 
 
 @pytest.fixture(scope="session")
-def cell_640(manager: SkillsManager, tmp_path_factory: pytest.TempPathFactory) -> Iterator:
-    """The cell with the camera change this plugin proposes: 640 x 480, nothing else changed."""
-    data = tmp_path_factory.mktemp("lego640")
+def cell_320(manager: SkillsManager, tmp_path_factory: pytest.TempPathFactory) -> Iterator:
+    """A copy of the cell data with the camera the cell had before, 320 x 240, nothing else changed
+    (for the record of why the cell now has 640 x 480)."""
+    data = tmp_path_factory.mktemp("lego320")
     for path in DATA.glob("*.yaml"):
         shutil.copy(path, data / path.name)
     text = (data / "cell.yaml").read_text()
-    changed = re.sub(r"resolution: \[320, 240\]", "resolution: [640, 480]", text)
-    assert changed != text, "cell.yaml has no 320 x 240 camera any more: update this fixture"
+    changed = re.sub(r"resolution: \[640, 480\]", "resolution: [320, 240]", text)
+    assert changed != text, "cell.yaml has no 640 x 480 camera any more: update this fixture"
     (data / "cell.yaml").write_text(changed)
-    yield from rendering_on_one_thread(manager.make_robot("mujoco_cell", {"data_dir": str(data)}))
+    cell = manager.make_robot("mujoco_cell", {"data_dir": str(data)})
+    yield cell
+    cell.cameras.close()

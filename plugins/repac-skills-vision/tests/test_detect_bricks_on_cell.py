@@ -56,25 +56,24 @@ def assert_found(truths: list[Truth], results: dict, matches, yaw_limit_2x2: flo
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_every_brick_found_with_the_proposed_640x480_camera(cell_640, manager, seed: int) -> None:
-    truths, results, matches = scored(cell_640, manager, seed)
+def test_every_brick_found_with_the_cell_camera(cell, manager, seed: int) -> None:
+    """640 x 480 (the cell as shipped): every target of issue 5 met."""
+    truths, results, matches = scored(cell, manager, seed)
     assert_found(truths, results, matches, yaw_limit_2x2=5 * DEG)
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_every_brick_found_with_the_cell_camera_as_it_is(cell, manager, seed: int) -> None:
-    """320 x 240: positions, types, colours and 2x4 yaws meet the targets; a 2x2 is 4 x 4
-    pixels, and its yaw is only known to about 20 degrees (see the next test)."""
-    truths, results, matches = scored(cell, manager, seed)
+def test_at_320x240_positions_types_and_colours_are_fine(cell_320, manager) -> None:
+    """The camera the cell had before: everything but the 2x2 yaw meets the targets."""
+    truths, results, matches = scored(cell_320, manager, 0)
     assert_found(truths, results, matches, yaw_limit_2x2=20 * DEG)
 
 
 @pytest.mark.xfail(strict=True, reason="a 2x2 brick covers 4 x 4 pixels at 320 x 240: yaw is not "
-                                       "determined to 5 degrees (the README proposes 640 x 480)")
-def test_2x2_yaw_within_5_degrees_needs_more_than_320x240(cell, manager) -> None:
+                                       "determined to 5 degrees (why the cell has 640 x 480)")
+def test_2x2_yaw_within_5_degrees_needs_more_than_320x240(cell_320, manager) -> None:
     errors = []
     for seed in range(3):
-        _, _, matches = scored(cell, manager, seed)
+        _, _, matches = scored(cell_320, manager, seed)
         errors += [m.yaw_error for m in matches if m.truth.brick_type == "brick_2x2"]
     assert max(errors) <= 5 * DEG
 
