@@ -1,0 +1,21 @@
+"""repac-dashboard: ipywidgets faces over repac's public API, for notebooks.
+
+- :class:`Dashboard`: everything below in one widget.
+- :class:`SkillsView`: installed skills, load report, self-descriptions.
+- :class:`TaskPanel`: plan / mission editor, run, hold / unhold / stop / abort / reset,
+  live PackML states and a progress bar; the kernel stays free while the robot works.
+- :class:`BlackboardView`, :class:`KBView`: live and editable blackboard; KB atoms.
+- :class:`CellView`: the meshcat view of the simulated cell (server on 127.0.0.1).
+
+The core never imports this package.
+"""
+
+from .board import BlackboardView, KBView
+from .cellview import CellView, render_on_one_thread, show_frame
+from .dashboard import Dashboard
+from .dispatch import UiDispatcher
+from .skills import SkillsView
+from .tasks import TaskPanel, plan_text
+
+__all__ = ["BlackboardView", "CellView", "Dashboard", "KBView", "SkillsView", "TaskPanel", "UiDispatcher",
+           "plan_text", "render_on_one_thread", "show_frame"]

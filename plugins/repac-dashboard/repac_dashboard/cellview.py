@@ -1,0 +1,124 @@
+"""The simulated cell in the notebook: the live meshcat view, and camera frames.
+
+:class:`CellView` starts a meshcat server bound to 127.0.0.1 (the cell plugin's
+``MeshcatMirror``), embeds its page in an IFrame and moves the mirrored bodies
+from the cell's control cycles (``cell.on_cycle``), at ``fps`` frames per
+simulated second, paced to ``pace`` times real time (0: as fast as the cell
+runs). The server ends with ``close()`` or when the kernel exits.
+
+:func:`render_on_one_thread` works around the cell's renderer keeping its EGL
+context current on the thread that rendered first: every ``capture`` then runs
+on one thread of its own, whether a skill on the robot's thread or the notebook
+asks for the frame.
+"""
+
+from __future__ import annotations
+
+import atexit
+import html
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any
+
+import ipywidgets as W
+
+
+class CellView:
+    def __init__(self, cell: Any, fps: float = 25.0, pace: float = 1.0, height: int = 420) -> None:
+        from repac_cell_mujoco.viewer import MeshcatMirror  # the cell plugin's mirror
+
+        self.cell, self.fps, self.pace = cell, fps, pace
+        self.mirror = MeshcatMirror(cell.model, cell.mjdata)
+        self._lock = threading.Lock()
+        self._period = 1.0 / fps
+        self._next = cell.time
+        self._sim0, self._wall0 = cell.time, time.perf_counter()
+        self._previous = getattr(cell, "on_cycle", None)
+        cell.on_cycle = self._cycle
+        self.frames = 0
+        self.widget = W.HTML(self.iframe(height))
+        self.widget.add_class("repac-cell-view")
+        atexit.register(self.close)
+
+    @property
+    def url(self) -> str:
+        """The meshcat page (``http://127.0.0.1:PORT/static/``)."""
+        server = self.mirror.server
+        return server.web_url if server else ""
+
+    def iframe(self, height: int = 420) -> str:
+        return (f"<iframe class='repac-meshcat' src='{html.escape(self.url)}' "
+                f"style='width:100%;height:{height}px;border:1px solid #ccc'></iframe>")
+
+    def update(self) -> None:
+        """Move the mirror to the cell's current state (after changing the scene by hand)."""
+        with self._lock:
+            self.mirror.update()
+            self.frames += 1
+
+    def _cycle(self) -> None:
+        if self._previous is not None:
+            self._previous()
+        now = self.cell.time
+        if now + 1e-9 < self._next:
+            return
+        self._next = max(self._next + self._period, now)
+        self.update()
+        if self.pace and self.pace > 0:
+            ahead = (now - self._sim0) / self.pace - (time.perf_counter() - self._wall0)
+            if ahead > 0:
+                time.sleep(ahead)
+            elif ahead < -0.5:  # after a hold or a pause between tasks: pace from here on
+                self._sim0, self._wall0 = now, time.perf_counter()
+
+    def static_html(self) -> str:
+        """The scene as a self-contained HTML page (no network)."""
+        with self._lock:
+            return self.mirror.static_html()
+
+    def close(self) -> None:
+        if getattr(self.cell, "on_cycle", None) == self._cycle:
+            self.cell.on_cycle = self._previous
+        with self._lock:
+            if self.mirror.server is not None:
+                self.mirror.close()
+
+
+class _Renderer:
+    def __init__(self, cell: Any) -> None:
+        self.cell = cell
+        self.pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="repac-render")
+        self.capture = cell.capture
+
+    def __call__(self, camera: str) -> Any:
+        return self.pool.submit(self.capture, camera).result()
+
+    def close(self) -> None:
+        cameras = getattr(self.cell, "cameras", None)
+        if cameras is not None:
+            self.pool.submit(cameras.close).result()
+        self.pool.shutdown()
+
+
+def render_on_one_thread(cell: Any) -> Any:
+    """Make every ``cell.capture`` run on one rendering thread; returns the cell."""
+    if isinstance(getattr(cell, "capture", None), _Renderer):
+        return cell
+    renderer = _Renderer(cell)
+    cell.capture = renderer
+    atexit.register(renderer.close)
+    return cell
+
+
+def show_frame(cell: Any, camera: str = "overhead", ax: Any = None, title: str | None = None) -> Any:
+    """Capture a frame and draw its RGB image with matplotlib; returns the frame."""
+    import matplotlib.pyplot as plt
+
+    frame = cell.capture(camera)
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6, 4.5))
+    ax.imshow(frame.rgb)
+    ax.set_title(title or f"{camera} camera, t = {frame.time:.2f} s simulated")
+    ax.axis("off")
+    return frame
