@@ -82,6 +82,7 @@ class TaskPanel:
         self.plan: ActionPlan | None = None
         self.planned: Any = None  # the PlanResult of the last mission planned
         self.history: list[Task] = []
+        self._watcher: threading.Thread | None = None
         self.events: list[StatusEvent] = []  # every skill state change seen (kept for tests and plots)
         self._skill_states: dict[str, str] = {}  # skill name -> state, innermost last
         self._step_status: list[str] = []
@@ -211,7 +212,9 @@ class TaskPanel:
         self._say(f"task {self.task.id} submitted: {plan.name} ({len(plan.steps)} steps); "
                   "the kernel stays free while the robot works")
         self._render_status()
-        threading.Thread(target=self._watch, args=(self.task,), daemon=True, name="repac-dashboard-watch").start()
+        self._watcher = threading.Thread(target=self._watch, args=(self.task,), daemon=True,
+                                         name="repac-dashboard-watch")
+        self._watcher.start()
         return self.task
 
     @property
@@ -223,6 +226,8 @@ class TaskPanel:
         if self.task is None:
             return None
         status = self.task.wait(timeout)
+        if status in FINISHED and self._watcher is not None:
+            self._watcher.join(1.0)
         self.ui.flush()
         return status
 

@@ -1,0 +1,34 @@
+"""Every notebook executes headless (nbclient, a per-cell timeout) on the real simulated cell.
+
+The last cell of a stage notebook starts a task and returns at once (the kernel
+stays free for the dashboard's buttons); the test appends cells that wait for
+it, let the kernel's event loop apply the widget updates the robot's thread
+queued, and check what the dashboard shows.
+"""
+
+from __future__ import annotations
+
+import pytest
+from conftest import execute_notebook, image_count, outputs_text
+
+FAST = {"REPAC_VIEW_PACE": "0"}  # the live view as fast as the simulation runs
+
+CHECK_DASHBOARD = '''
+import asyncio
+status = dash.tasks.wait(120)
+await asyncio.sleep(0.3)                      # the dispatcher applies queued updates on the kernel's loop
+assert str(status) == "done", (status, dash.tasks.task.failure)
+assert dash.tasks.progress.value == dash.tasks.progress.max == len(dash.tasks.plan.steps)
+assert "done" in dash.tasks.status.value and not dash.ui.errors, dash.ui.errors
+assert any(e.to_state.value == "EXECUTE" for e in dash.tasks.events)
+print("DASHBOARD-OK", dash.tasks.progress.value, len(dash.tasks.events), dash.cell_view.frames)
+'''
+
+
+def test_stage1_notebook() -> None:
+    nb, seconds = execute_notebook("01_stage1_predefined_products", [CHECK_DASHBOARD], FAST)
+    text = outputs_text(nb)
+    assert "DASHBOARD-OK" in text
+    assert "tower: done" in text and "pyramid: done" in text
+    assert image_count(nb) >= 3  # camera before, placement plot, camera after
+    print(f"01 executed in {seconds:.1f} s")
