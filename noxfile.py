@@ -16,12 +16,14 @@ PLUGINS = sorted(p for p in (ROOT / "plugins").iterdir() if (p / "pyproject.toml
 
 
 def install_repac(session: nox.Session, *groups: str) -> None:
-    """The core and every plugin in plugins/, editable, plus the named dependency groups."""
-    session.install("-e", ".")
-    for plugin in PLUGINS:
-        session.install("-e", str(plugin.relative_to(ROOT)))
-    for group in groups:
-        session.install(*nox.project.dependency_groups(PYPROJECT, group))
+    """The core and every plugin in plugins/, editable, plus the named dependency groups.
+
+    One pip call for all of them, so that plugins depending on each other (the LEGO
+    skills on the motion skills) are found here and never looked up on an index.
+    """
+    editables = [arg for plugin in PLUGINS for arg in ("-e", str(plugin.relative_to(ROOT)))]
+    extras = [req for group in groups for req in nox.project.dependency_groups(PYPROJECT, group)]
+    session.install("-e", ".", *editables, *extras)
 
 
 @nox.session
