@@ -120,6 +120,7 @@ dashboard: the running skill brakes and waits in `HELD`; **Unhold** continues on
 """),
         code('''
 cell.reset(); dash.cell_view.update()
+dash.cell_view.pace = 1.0                      # real time, to watch it (about 30 s for the tower)
 dash.tasks.select("plan: tower")
 task = dash.tasks.run()
 print(f"task {task.id} {task.status}: the kernel is free -- use the buttons above")''', tags=("interactive",)),

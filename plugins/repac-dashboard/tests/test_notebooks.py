@@ -15,6 +15,7 @@ FAST = {"REPAC_VIEW_PACE": "0"}  # the live view as fast as the simulation runs
 
 CHECK_DASHBOARD = '''
 import asyncio
+dash.cell_view.pace = 0                       # no need to watch it here
 status = dash.tasks.wait(120)
 await asyncio.sleep(0.3)                      # the dispatcher applies queued updates on the kernel's loop
 assert str(status) == "done", (status, dash.tasks.task.failure)
