@@ -54,3 +54,11 @@ def demo(session: nox.Session) -> None:
     """Run the demo: a stage-1 plan on the installed skills."""
     install_repac(session)
     session.run("repac", "run", "domains/basic/hello.yaml", *session.posargs, env={"MUJOCO_GL": "egl"})
+
+
+@nox.session(default=False)
+def publish(session: nox.Session) -> None:
+    """Publish every package in plugins/ into skill-repo/."""
+    install_repac(session)  # publishing loads each wheel's entry points: their dependencies must import
+    session.run("repac", "market", "publish", "--allow-no-skills", "--skip-existing", "--index", "skill-repo",
+                *(str(p.relative_to(ROOT)) for p in PLUGINS), *session.posargs, env={"MUJOCO_GL": "egl"})
