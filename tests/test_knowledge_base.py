@@ -14,7 +14,7 @@ from repac_core.kb import KnowledgeBase
 from repac_core.pddl import Domain, undeclared_parent_types
 from repac_core.symbols import SymbolMap
 
-PLANNING = ROOT / "domains" / "lego" / "planning"
+PLANNING = ROOT / "tests" / "data" / "planning"  # the core tests' own refill domain (the LEGO one: domains/lego/planning)
 
 
 @pytest.fixture(scope="module")

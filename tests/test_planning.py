@@ -13,7 +13,7 @@ from repac_core.errors import MissionError, NoPlanError, PlannerTimeout, Plannin
 from repac_core.pddl import Domain
 from repac_core.task import TaskStatus
 
-PLANNING = ROOT / "domains" / "lego" / "planning"
+PLANNING = ROOT / "tests" / "data" / "planning"  # the test skills' own refill domain (the LEGO one: domains/lego/planning)
 
 
 class PickBrick(PrimitiveSkill):

@@ -1,20 +1,30 @@
 ; The LEGO cell as a planning domain (stage 3 of repac).
-; Typed refill encoding: bricks are picked from an area (the table) and stored
-; into a free slot of their type; the goal of a refill mission is that every
-; slot is filled. The actions are the skills pick_brick and place_brick, with the
-; preconditions and effects of their descriptions (`repac domain check` compares).
+;
+; The actions are the skills pick_brick, place_brick and assemble_brick of the
+; repac-skills-lego plugin, with exactly the preconditions and effects of their
+; descriptions (`repac domain check domains/lego/planning/domain.pddl` compares:
+; 0 mismatches). The predicates mean what symbols.yaml (next to this file) and
+; repac_skills_lego/world.py say on the blackboard: a brick's `location` names
+; the slot, area, assembly location or gripper holding it.
+;
+; Typed refill encoding (planning time, issue 5): the skills take any location,
+; the domain narrows them -- pick_brick only from an area (the table), place_brick
+; only into a storage_slot, and only one that fits (the brick's type) -- so bricks
+; never go back to the table or into a slot of another type, and the goal of a
+; refill mission is that every storage slot is filled.
 (define (domain lego)
   (:requirements :strips :typing)
   (:types
     brick gripper location - object
-    slot area - location)
+    area storage_slot assembly_location - location)
   (:predicates
     (brick-at ?brick - brick ?location - location)
     (brick-in-gripper ?brick - brick ?gripper - gripper)
     (gripper-free ?gripper - gripper)
-    (slot-free ?slot - slot)
-    (slot-filled ?slot - slot)
-    (fits ?brick - brick ?slot - slot))
+    (location-free ?location - location)
+    (location-filled ?location - location)
+    (fits ?brick - brick ?location - location)
+    (brick-assembled ?brick - brick))
 
   (:action pick_brick
     :parameters (?brick - brick ?location - area ?gripper - gripper)
@@ -24,10 +34,20 @@
                  (not (gripper-free ?gripper))))
 
   (:action place_brick
-    :parameters (?brick - brick ?location - slot ?gripper - gripper)
-    :precondition (and (brick-in-gripper ?brick ?gripper) (slot-free ?location) (fits ?brick ?location))
+    :parameters (?brick - brick ?location - storage_slot ?gripper - gripper)
+    :precondition (and (brick-in-gripper ?brick ?gripper) (location-free ?location) (fits ?brick ?location))
     :effect (and (brick-at ?brick ?location)
-                 (gripper-free ?gripper)
-                 (slot-filled ?location)
                  (not (brick-in-gripper ?brick ?gripper))
-                 (not (slot-free ?location)))))
+                 (gripper-free ?gripper)
+                 (not (location-free ?location))
+                 (location-filled ?location)))
+
+  (:action assemble_brick
+    :parameters (?brick - brick ?location - assembly_location ?gripper - gripper)
+    :precondition (and (brick-in-gripper ?brick ?gripper) (location-free ?location) (fits ?brick ?location))
+    :effect (and (brick-at ?brick ?location)
+                 (brick-assembled ?brick)
+                 (not (brick-in-gripper ?brick ?gripper))
+                 (gripper-free ?gripper)
+                 (not (location-free ?location))
+                 (location-filled ?location))))

@@ -262,9 +262,10 @@ class PlaceBrick(ObjectSkill, CompositeSkill):
                  ObjectSpec("location", "location", parameters=("pose", "brick_type", "holds"),
                             results=("holds",)),
                  ObjectSpec("gripper", "gripper", parameters=("holds", "pad_half_height"), results=("holds",))),
-        preconditions=("(brick-in-gripper ?brick ?gripper)", "(location-free ?location)"),
+        preconditions=("(brick-in-gripper ?brick ?gripper)", "(location-free ?location)",
+                       "(fits ?brick ?location)"),
         effects=("(brick-at ?brick ?location)", "(not (brick-in-gripper ?brick ?gripper))",
-                 "(gripper-free ?gripper)", "(not (location-free ?location))"),
+                 "(gripper-free ?gripper)", "(not (location-free ?location))", "(location-filled ?location)"),
         capabilities=frozenset({"cartesian_motion", "gripper"}),
     )
     flow = StateMachine(
@@ -302,10 +303,11 @@ class AssembleBrick(ObjectSkill, CompositeSkill):
                  ObjectSpec("location", "assembly_location", parameters=("pose", "brick_type", "colour", "holds"),
                             results=("holds",)),
                  ObjectSpec("gripper", "gripper", parameters=("holds", "pad_half_height"), results=("holds",))),
-        preconditions=("(brick-in-gripper ?brick ?gripper)", "(location-free ?location)"),
+        preconditions=("(brick-in-gripper ?brick ?gripper)", "(location-free ?location)",
+                       "(fits ?brick ?location)"),
         effects=("(brick-at ?brick ?location)", "(brick-assembled ?brick)",
                  "(not (brick-in-gripper ?brick ?gripper))", "(gripper-free ?gripper)",
-                 "(not (location-free ?location))"),
+                 "(not (location-free ?location))", "(location-filled ?location)"),
         capabilities=frozenset({"cartesian_motion", "gripper"}),
     )
     uses = frozenset({"move_to_pose", "move_linear", "grip"})

@@ -10,6 +10,8 @@ Objects (type: parameters)
   (support point: bottom centre of a brick resting there, with its heading),
   ``brick_type`` (what fits there), ``holds`` (brick id or None); an assembly
   location also has ``colour``, ``product`` and ``step``
+- ``area`` (a ``location`` too): the table, where detected bricks lie; ``holds`` is
+  None (it holds any number of bricks, whose ``location`` names it)
 - ``gripper``: ``holds`` (brick id or None), ``pad_half_height``
 - ``brick_type``: ``half_size`` (box half sizes), ``grip_opening``
 
@@ -29,7 +31,8 @@ from typing import Any
 from repac_core.description import Literal, SkillDescription
 
 #: Child type -> parent type, for the blackboard component's ``subtypes`` setting.
-SUBTYPES: dict[str, str] = {"storage_slot": "location", "assembly_location": "location"}
+#: An ``area`` (the table) is a location many bricks lie in (its ``holds`` stays None).
+SUBTYPES: dict[str, str] = {"storage_slot": "location", "assembly_location": "location", "area": "location"}
 
 ObjectView = dict[str, Any]  # an object's parameters plus "id" and "type"
 
@@ -76,6 +79,10 @@ PREDICATES: dict[str, Predicate] = {
     "gripper-free": Predicate(lambda g: g.get("holds") is None, _set("holds", None), _nothing, (("holds",),)),
     "location-free": Predicate(lambda loc: loc.get("holds") is None, _set("holds", None), _nothing,
                                (("holds",),)),
+    "location-filled": Predicate(lambda loc: loc.get("holds") is not None, _nothing, _nothing,
+                                 (("holds",),)),
+    "fits": Predicate(lambda b, loc: loc.get("brick_type") is not None and b.get("brick_type") == loc["brick_type"],
+                      _nothing, _nothing, (("brick_type",), ("brick_type",))),
     "brick-assembled": Predicate(lambda b: bool(b.get("assembled")), _set("assembled", True),
                                  _set("assembled", False), (("assembled",),)),
 }

@@ -137,12 +137,12 @@ class FindMissingParts(Skill):
 
     description = SkillDescription(
         name="find_missing_parts",
-        description="compare the storage layout on the blackboard (location objects of the storage kind, "
-                    "each with its brick_type) with the bricks stored there, and report every empty slot "
-                    "with the brick type it takes",
+        description="compare the storage layout on the blackboard (the storage_slot objects, each with its "
+                    "brick_type) with the bricks stored there, and report every empty slot with the brick "
+                    "type it takes",
         parameters=(
-            Param("kind", "str", default="storage",
-                  description="the 'kind' parameter of the location objects that are storage slots"),
+            Param("slot_type", "str", default="storage_slot",
+                  description="blackboard type of the storage slots"),
         ),
         results=(
             Param("missing", "list", description="one {slot, brick_type} per empty slot, in blackboard order"),
@@ -156,21 +156,23 @@ class FindMissingParts(Skill):
         if board is None:
             raise RepacError(f"skill {self.name!r} reads the storage layout from the blackboard and needs one: "
                              "configure expansion stage 2 or higher")
-        self.results.update(missing_parts(board, self.parameters["kind"]))
+        self.results.update(missing_parts(board, self.parameters["slot_type"]))
         return True
 
 
-def missing_parts(board: Any, kind: str = "storage") -> dict[str, Any]:
+def missing_parts(board: Any, slot_type: str = "storage_slot") -> dict[str, Any]:
     """``missing``, ``count`` and ``by_type`` of the empty slots on ``board``.
 
-    A slot is filled when some object's ``location`` names it (the convention of the
-    symbolic KB's ``slot-filled``).
+    The LEGO skills' convention (``repac_skills_lego.world``, the symbol map's
+    ``location-filled``): a slot is filled when it ``holds`` a brick or some
+    object's ``location`` names it.
     """
-    slots = board.query("location", kind=kind)
+    slots = board.query(slot_type)
     if not slots:
-        raise RepacError(f"no storage slots on the blackboard (objects of type 'location' with kind={kind!r})")
-    filled = {o.get("location") for o in board if o.type != "location"}
-    missing = [{"slot": s.id, "brick_type": s.get("brick_type")} for s in slots if s.id not in filled]
+        raise RepacError(f"no storage slots on the blackboard (objects of type {slot_type!r})")
+    named = {o.get("location") for o in board if o.type != slot_type}
+    missing = [{"slot": s.id, "brick_type": s.get("brick_type")} for s in slots
+               if s.get("holds") is None and s.id not in named]
     by_type: dict[str, int] = {}
     for part in missing:
         by_type[str(part["brick_type"])] = by_type.get(str(part["brick_type"]), 0) + 1

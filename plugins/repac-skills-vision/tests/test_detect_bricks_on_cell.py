@@ -108,7 +108,7 @@ def test_detections_replace_earlier_ones_on_the_blackboard_in_one_transaction(ce
                colour="red", location="table", detected=True)  # outside the area: stays
         tx.add("brick1", "brick", pose=[0.37, 0.01, 0.7548, 1, 0, 0, 0], brick_type="brick_2x4",
                colour="red", location="table")  # known, not detected: stays
-        tx.add("table", "location", kind="table")
+        tx.add("table", "area", holds=None)
     commits = []
     board.subscribe(commits.append)
     app = Application(manager=manager, robot=cell, services={"blackboard": ObjectBinding(board)})
