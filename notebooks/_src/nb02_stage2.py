@@ -113,8 +113,8 @@ fig, ax = plt.subplots(figsize=(7, 5)); show_frame(cell, ax=ax, title="stage 2: 
         md("""
 ## Skill reuse across the stages (Fig. 6 of the paper)
 
-Which skills each stage's plans use, with the subordinate skills of the composites: stage 2 reuses every
-primitive of stage 1 inside `pick_brick` and `assemble_brick`.
+Which skills each stage's plans use, with the subordinate skills of the composites: stage 2 reuses the
+stage-1 motion primitives (`grip`, `move_to_pose`, `move_linear`) inside `pick_brick` and `assemble_brick`; only the composites and `assign_target` are new.
 """),
         code('''
 from repac_core.reuse import format_reuse, reuse_report

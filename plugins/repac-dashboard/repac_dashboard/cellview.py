@@ -37,9 +37,25 @@ class CellView:
         self._previous = getattr(cell, "on_cycle", None)
         cell.on_cycle = self._cycle
         self.frames = 0
+        self._aim()
         self.widget = W.HTML(self.iframe(height))
         self.widget.add_class("repac-cell-view")
         atexit.register(self.close)
+
+    def _aim(self) -> None:
+        """Look at the bricks from above and in front (meshcat's default camera sees the cell from afar)."""
+        try:
+            import meshcat.transformations as tf
+            import numpy as np
+
+            names = self.cell.brick_names()
+            target = np.mean([self.cell.brick_pose(n)[:3] for n in names], axis=0) if names else np.zeros(3)
+            self.mirror.vis["/Cameras/default"].set_transform(tf.translation_matrix(target))
+            # in the camera's own frame y is up: 0.75 m in front (+x), 0.55 m to the side, 0.7 m up
+            self.mirror.vis["/Cameras/default/rotated/<object>"].set_property("position", [0.75, 0.7, 0.55])
+            self.mirror.vis["/Grid"].set_property("visible", False)
+        except Exception:  # noqa: BLE001 - a viewing nicety, never a reason to fail
+            pass
 
     @property
     def url(self) -> str:

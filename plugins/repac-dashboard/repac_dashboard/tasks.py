@@ -88,6 +88,9 @@ class TaskPanel:
         self._step_status: list[str] = []
         self._lock = threading.Lock()
         self._build()
+        if "planner" not in app.services:  # missions need stage 3
+            self.buttons["plan"].layout.display = "none"
+            self.kind.layout.display = "none"
         app.context.observers.append(self._on_status)
         self._previous_progress = app.tasks.on_progress
         app.tasks.on_progress = self._on_progress

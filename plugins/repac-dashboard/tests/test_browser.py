@@ -103,10 +103,17 @@ def test_stage1_in_jupyterlab(lab) -> None:
             page.wait_for_function("() => [...document.querySelectorAll('.repac-task-status')]"
                                    ".some(e => e.textContent.includes('running'))", timeout=30_000)
             time.sleep(3)
+            hold.scroll_into_view_if_needed()
             hold.click()
             # held inside a motion (the skill shows HELD) or between two steps (the task waits)
-            page.wait_for_function("() => [...document.querySelectorAll('.repac-task-status')]"
-                                   ".some(e => e.textContent.includes('held'))", timeout=30_000)
+            try:
+                page.wait_for_function("() => [...document.querySelectorAll('.repac-task-status')]"
+                                       ".some(e => e.textContent.includes('held'))", timeout=30_000)
+            except sync_api.TimeoutError:
+                page.screenshot(path=str(SHOTS / "stage1_hold_failed.png"))
+                raise AssertionError("Hold did not hold: status {!r}, message {!r}, button disabled {}".format(
+                    status.text_content(), page.locator(".repac-message").first.text_content(),
+                    hold.is_disabled())) from None
             assert "held" in status.text_content()
             progress_held = page.locator(".repac-progress-text").first.text_content()
             time.sleep(2)
