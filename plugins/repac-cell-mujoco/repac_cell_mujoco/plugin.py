@@ -27,7 +27,7 @@ def repac_register_robots(register: Callable[[str, Callable[[dict[str, Any]], An
 
 @hookimpl
 def repac_register_commands(register: Callable[..., None]) -> None:
-    """Add ``repac demo``: assemble the predefined products on the simulated cell."""
+    """Add ``repac demo``: the expansion stages on the simulated cell."""
     from . import demo
 
-    register("demo", "assemble the LEGO products on the simulated cell (--stage 1)", demo.configure, demo.handler)
+    register("demo", "the LEGO cell demo: stages 1, 2 and 3 in a row (--stage N: one)", demo.configure, demo.handler)
