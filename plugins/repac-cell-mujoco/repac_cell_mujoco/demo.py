@@ -233,6 +233,11 @@ def handler(manager: Any, args: argparse.Namespace) -> int:
         except RepacError as error:
             print(f"repac demo: stage {number}: {error}", file=sys.stderr)
             status[number] = 2
+        except Exception as error:  # noqa: BLE001 - e.g. a cell that cannot be built from broken data
+            if len(stages) == 1:
+                raise
+            print(f"repac demo: stage {number}: {type(error).__name__}: {error}", file=sys.stderr)
+            status[number] = 2
     if len(stages) > 1:
         print("\n" + "; ".join(f"stage {n}: {'PASS' if code == 0 else f'FAIL (exit {code})'}"
                                for n, code in status.items()), flush=True)

@@ -88,9 +88,14 @@ def test_bad_product_data_names_file_and_field_before_anything_moves(
     assert "stage 1 on the simulated LEGO cell" not in capsys.readouterr().out
 
 
-def test_demo_rejects_stages_not_there_yet(capsys) -> None:
-    assert repac_main(["demo", "--stage", "3"]) == 2
-    assert "only stage 1 runs today" in capsys.readouterr().err
+def test_demo_rejects_unknown_stages_and_options_of_another_stage(capsys) -> None:
+    with pytest.raises(SystemExit) as caught:
+        repac_main(["demo", "--stage", "4"])
+    assert caught.value.code == 2 and "invalid choice: 4" in capsys.readouterr().err
+    assert repac_main(["demo", "--product", "tower"]) == 2  # all stages: whose product?
+    assert "--product needs --stage 1 or --stage 2" in capsys.readouterr().err
+    assert repac_main(["demo", "--stage", "3", "--view"]) == 2
+    assert "--view and --replay watch stage 1 only" in capsys.readouterr().err
 
 
 def test_demo_assembles_a_product_and_saves_a_self_contained_replay(tmp_path, capsys) -> None:
