@@ -33,3 +33,29 @@ def test_stage1_notebook() -> None:
     assert "tower: done" in text and "pyramid: done" in text
     assert image_count(nb) >= 3  # camera before, placement plot, camera after
     print(f"01 executed in {seconds:.1f} s")
+
+
+def test_marketplace_notebook() -> None:
+    nb, seconds = execute_notebook("00_marketplace", [], FAST)
+    text = outputs_text(nb)
+    assert "pick_brick" in text and "would install: repac-skills-lego" in text
+    assert image_count(nb) >= 1
+    print(f"00 executed in {seconds:.1f} s")
+
+
+def test_stage2_notebook() -> None:
+    nb, seconds = execute_notebook("02_stage2_customised_products", [CHECK_DASHBOARD], FAST)
+    text = outputs_text(nb)
+    assert "DASHBOARD-OK" in text and "changed" in text and "stage 2" in text
+    assert image_count(nb) >= 3
+    print(f"02 executed in {seconds:.1f} s")
+
+
+def test_stage3_notebook() -> None:
+    nb, seconds = execute_notebook("03_stage3_autonomous_refill", [CHECK_DASHBOARD], FAST)
+    text = outputs_text(nb)
+    assert "DASHBOARD-OK" in text
+    assert "8/8 slots hold one brick of their type" in text
+    assert "steps planned by fast_downward" in text
+    assert image_count(nb) >= 4
+    print(f"03 executed in {seconds:.1f} s")
