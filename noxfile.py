@@ -59,6 +59,12 @@ def demo(session: nox.Session) -> None:
 @nox.session(default=False)
 def publish(session: nox.Session) -> None:
     """Publish every package in plugins/ into skill-repo/."""
+    packages = []
+    for plugin in PLUGINS:  # a package with no repac entry point (a notebook helper) is no marketplace item
+        if nox.project.load_toml(plugin / "pyproject.toml").get("project", {}).get("entry-points", {}).get("repac"):
+            packages.append(str(plugin.relative_to(ROOT)))
+        else:
+            session.log(f"skipping {plugin.relative_to(ROOT)}: it has no entry point in the 'repac' group")
     install_repac(session)  # publishing loads each wheel's entry points: their dependencies must import
     session.run("repac", "market", "publish", "--allow-no-skills", "--skip-existing", "--index", "skill-repo",
-                *(str(p.relative_to(ROOT)) for p in PLUGINS), *session.posargs, env={"MUJOCO_GL": "egl"})
+                *packages, *session.posargs, env={"MUJOCO_GL": "egl"})

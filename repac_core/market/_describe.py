@@ -74,7 +74,7 @@ def describe(root: Path) -> dict[str, Any]:
     for row in report.failures:
         if row.distribution in ours and not row.reason.startswith("needs skill(s) not installed"):
             result["problems"].append(f"{row.kind} {row.name!r}: {row.reason}")
-    for name, plugin in plugins:
+    for _, plugin in plugins:
         hook = getattr(plugin, "repac_register_skills", None)
         if hook is not None:
             collected: list[Any] = []

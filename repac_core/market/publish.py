@@ -13,6 +13,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import tomllib
 import zipfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -142,6 +143,17 @@ def requires_core(requires: Sequence[str]) -> str:
     return ""
 
 
+def declared_release(source: Path) -> tuple[str, str] | None:
+    """Name and version from ``pyproject.toml`` when both are static (checked before building)."""
+    try:
+        project = tomllib.loads((source / "pyproject.toml").read_text(encoding="utf-8")).get("project", {})
+    except (OSError, tomllib.TOMLDecodeError):
+        return None  # the build will say what is wrong
+    if {"name", "version"} & set(project.get("dynamic", ())) or not isinstance(project.get("version"), str):
+        return None
+    return (project["name"], project["version"]) if isinstance(project.get("name"), str) else None
+
+
 def _check_new(catalogue: Catalogue, release: Release, label: str) -> None:
     if catalogue.find(release.name, release.version):
         raise PublishError(label, f"version {release.version} is already published; published versions are "
@@ -164,6 +176,16 @@ def publish(paths: Sequence[str | Path], index: Index, say: Say = print, isolati
         built: list[Built] = []
         for number, path in enumerate(paths, 1):
             source = Path(path).resolve()
+            declared = declared_release(source)
+            try:
+                known = catalogue.find(*declared) if declared else None
+            except InvalidVersion:
+                known = None
+            if known and skip_existing:
+                say(f"[{number}/{len(paths)}] {known}: already published, skipped")
+                continue
+            if known:
+                _check_new(catalogue, known, f"{known} ({source})")
             say(f"[{number}/{len(paths)}] building {source} ...")
             item = inspect(source, Path(tmp, str(number)), isolation, allow_no_skills)
             release = item.release
