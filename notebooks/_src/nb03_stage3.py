@@ -102,7 +102,9 @@ for i, (name, t) in enumerate(times.items()):
     for part, colour in (("problem", "tab:gray"), ("backend", "tab:blue"), ("plan", "tab:green")):
         ax.barh(i, t.get(part, 0), left=left, color=colour, label=part if i == 0 else None); left += t.get(part, 0)
     ax.text(left, i, f"  {left:.2f} s, {t['steps']} steps", va="center")
-ax.set_yticks(range(len(times)), list(times)); ax.set_xlabel("planning time (s)"); ax.legend(loc="lower right")
+ax.set_yticks(range(len(times)), list(times)); ax.set_xlabel("planning time (s)")
+ax.set_xlim(0, 1.8 * max(sum(t.get(k, 0) for k in ("problem", "backend", "plan")) for t in times.values()))
+ax.legend(loc="center right", fontsize=8)
 ax.set_title("planning the refill mission"); fig.tight_layout(); plt.show()'''),
         md("""
 ## Run the plan, then check the storage in the simulation

@@ -1,0 +1,123 @@
+"""The widgets on the real simulated cell, without a kernel (updates apply at once)."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import pytest
+from conftest import ROOT
+
+LEGO = ROOT / "domains" / "lego"
+
+
+@pytest.fixture(scope="module")
+def manager():
+    from repac_core import SkillsManager
+
+    manager = SkillsManager()
+    manager.load()
+    if "mujoco_cell" not in manager.robots or "move_joints" not in manager.skills:
+        pytest.skip("needs repac-cell-mujoco and repac-skills-motion installed")
+    return manager
+
+
+@pytest.fixture
+def stage1(manager):
+    from repac_core.app import Application
+
+    cell = manager.make_robot("mujoco_cell", {"data_dir": str(LEGO)})
+    app = Application(manager=manager, robot=cell)
+    yield app, cell
+    app.close()
+
+
+def test_dispatcher_coalesces_and_runs_on_the_ui_thread() -> None:
+    import asyncio
+
+    from repac_dashboard import UiDispatcher
+
+    async def main():
+        ui = UiDispatcher(interval=0.01)
+        seen = []
+        threads = set()
+
+        def work():
+            for i in range(500):
+                ui.call("k", lambda i=i: (seen.append(i), threads.add(threading.get_ident())))
+
+        worker = threading.Thread(target=work)
+        worker.start()
+        worker.join()
+        await asyncio.sleep(0.1)
+        return seen, threads
+
+    seen, threads = asyncio.run(main())
+    assert seen[-1] == 499 and len(seen) < 50  # coalesced: the latest wins
+    assert threads == {threading.get_ident()}  # applied on the loop's thread, not the worker's
+
+
+def test_skills_view_lists_the_load_report(manager) -> None:
+    from repac_dashboard import SkillsView
+
+    view = SkillsView(manager)
+    assert "move_linear" in view.report.value and "loaded" in view.report.value
+    view.choose.value = "grip"
+    assert "Description of a primitive skill" in view.description.value
+
+
+def test_task_panel_hold_unhold_and_stop(stage1) -> None:
+    from repac_dashboard import TaskPanel
+
+    app, cell = stage1
+    panel = TaskPanel(app, plans={"tower": LEGO / "products" / "tower.yaml"})
+    assert panel.buttons["plan"].layout.display == "none"  # stage 1: no planner
+    task = panel.run()
+    time.sleep(0.2)
+    panel.buttons["hold"].click()
+    for _ in range(100):
+        if str(task.status) == "held":
+            break
+        time.sleep(0.05)
+    assert str(task.status) == "held" and "held" in panel.status.value
+    done = panel.progress.value
+    time.sleep(0.3)
+    assert panel.progress.value == done  # nothing moves on while held
+    panel.buttons["unhold"].click()
+    time.sleep(0.3)
+    panel.buttons["stop"].click()
+    assert str(panel.wait(30)) == "stopped"
+    assert "stopped" in panel.status.value and "stopped on request" in panel.message.value
+    assert any(e.to_state.value == "STOPPED" for e in panel.events)
+    panel.buttons["reset"].click()
+    assert panel.task is None and "idle" in panel.status.value
+    panel.close()
+
+
+def test_task_panel_reports_a_bad_edit_without_running(stage1) -> None:
+    from repac_dashboard import TaskPanel
+
+    app, _ = stage1
+    panel = TaskPanel(app, plans={"hello": "name: x\nsteps:\n  - skill: move_joints\n    parameters: {joints: 3}\n"})
+    panel.buttons["run"].click()
+    assert panel.task is None and "PlanError" in panel.message.value
+    panel.close()
+
+
+def test_blackboard_and_kb_views_follow_changes(manager) -> None:
+    from repac_core.blackboard import Blackboard
+    from repac_dashboard import BlackboardView
+
+    board = Blackboard()
+    view = BlackboardView(board)
+    threading.Thread(target=lambda: board.add("brick1", "brick", colour="red")).start()
+    time.sleep(0.2)
+    assert "brick1" in view.table.value and "1 objects" in view.summary.value
+    view.object_id.value = "brick1"
+    view.parameters.value = '{"colour": "blue"}'
+    view.buttons["update"].click()
+    assert board.get("brick1")["colour"] == "blue" and "blue" in view.table.value
+    view.parameters.value = "not json"
+    view.buttons["update"].click()
+    assert "Error" in view.message.value and board.get("brick1")["colour"] == "blue"
+    view.close()
