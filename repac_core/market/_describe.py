@@ -59,8 +59,10 @@ def describe(root: Path) -> dict[str, Any]:
         try:
             plugins.append((name, _load(root, value)))
         except Exception as error:  # noqa: BLE001 - reported as the package's fault
+            hint = (" (publishing imports the package: its dependencies must be installed in the "
+                    "publishing environment)") if isinstance(error, ImportError) else ""
             result["problems"].append(f"entry point {name!r}: cannot import {value.strip()!r}: "
-                                      f"{type(error).__name__}: {error}")
+                                      f"{type(error).__name__}: {error}{hint}")
     if result["problems"]:
         return result
     # The core's own checks (skill class, description, flow), as the robot would run them.
