@@ -503,3 +503,19 @@ def test_the_pytest_plugin_skips_the_cell_and_kb_with_a_reason_when_they_are_not
     assert "2 passed, 2 skipped" in result.stdout
     assert "simulated_cell needs the repac-cell-mujoco plugin, which is not installed" in result.stdout
     assert "the knowledge_base fixture needs tarski" in result.stdout
+
+
+def test_a_missions_domain_actions_are_fetched_when_the_marketplace_has_them(index, clean_venv, tmp_path):
+    domain = tmp_path / "domain.pddl"
+    domain.write_text("(define (domain d) (:action pick_brick :parameters ()) (:action sweep :parameters ()))")
+    script = textwrap.dedent(f"""\
+        from repac_core import SkillsManager
+        from repac_core.market.fetch import actions_in_domain, fetch_missing
+        manager = SkillsManager(); manager.load()
+        actions = actions_in_domain({str(domain)!r})
+        print("FETCHED", fetch_missing(manager, actions, {str(index)!r}, say=print, only_available=True))
+        fresh = SkillsManager(); fresh.load()
+        print("HAS", "pick_brick" in fresh.skills, "move_linear" in fresh.skills)
+        """)
+    out = clean_venv.run("python", "-c", script, check=True).stdout
+    assert "FETCHED ['pick_brick']" in out and "HAS True True" in out  # with its marketplace dependency

@@ -169,9 +169,12 @@ def _with_fetch(handler: Handler, needed: Callable[[argparse.Namespace], tuple[l
     def run(manager: SkillsManager, args: argparse.Namespace) -> int:
         if args.fetch_missing:
             from .fetch import fetch_missing
+            from .install import robot_capabilities_of
 
             names, only_available = needed(args)
-            if fetch_missing(manager, names, Index(args.index, args.timeout), only_available=only_available):
+            capabilities, _ = robot_capabilities_of(manager, args.config)  # None: not known before building
+            if fetch_missing(manager, names, Index(args.index, args.timeout), robot_capabilities=capabilities,
+                             only_available=only_available):
                 manager = SkillsManager()
                 manager.load()
         return handler(manager, args)
