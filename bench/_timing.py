@@ -36,3 +36,52 @@ def median_of(run: Callable[[], float], repeat: int = 5) -> tuple[float, list[fl
 def verdict(ok: bool, text: str) -> str:
     """The closing ``PASS``/``MISS`` line of one target."""
     return f"{'PASS' if ok else 'MISS'} {text}"
+
+
+class LegoLayout:
+    """How a refill world is written on the blackboard for a domain and its symbol map.
+
+    Read from the domain's ``pick_brick`` / ``place_brick`` actions and the symbol
+    map, so that the benchmarks follow the domain in ``domains/lego/planning``
+    rather than a copy of it: the PDDL types of brick, area, storage slot and
+    gripper, the blackboard type (and kind parameter) of each, the parameter that
+    links a brick to its location, the one that decides ``fits``, and the
+    predicate that says a slot is filled (the refill goal).
+    """
+
+    def __init__(self, domain, symbols) -> None:  # repac_core.pddl.Domain, repac_core.symbols.SymbolMap
+        pick, place = domain.actions["pick_brick"], domain.actions["place_brick"]
+        pick_types, place_types = dict(pick.parameters), dict(place.parameters)
+        #: role (brick, area, slot, gripper) -> PDDL type
+        self.types = {"brick": pick_types["brick"], "area": pick_types["location"],
+                      "slot": place_types["location"], "gripper": pick_types["gripper"]}
+        #: role -> (blackboard type, extra parameters such as {"kind": "storage"})
+        self.board = {role: self._board_type(symbols, t) for role, t in self.types.items()}
+        self.link = self._rule(symbols, pick.preconditions, ("?brick", "?location"), "link").parameter
+        self.same = self._rule(symbols, place.preconditions, ("?brick", "?location"), "same").parameter
+        self.filled = self._rule(symbols, [e for e in place.effects if not e.negated], ("?location",),
+                                 "linked").predicate
+        self.goal = f"(forall (?s - {self.types['slot']}) ({self.filled} ?s))"
+
+    @staticmethod
+    def _board_type(symbols, pddl_type: str) -> tuple[str, dict]:
+        for board_type, typing in symbols.objects.items():
+            if typing.fixed == pddl_type:
+                return board_type, {}
+            for value, mapped in (typing.types or {}).items():
+                if mapped == pddl_type:
+                    return board_type, {typing.by: value}
+        raise LookupError(f"{symbols.source}: no blackboard type maps to the PDDL type {pddl_type!r}")
+
+    @staticmethod
+    def _rule(symbols, literals, arguments: tuple[str, ...], kind: str):
+        for literal in literals:
+            rule = symbols.rules.get(literal.predicate)
+            if literal.arguments == arguments and rule is not None and rule.kind == kind:
+                return rule
+        raise LookupError(f"{symbols.source}: no {kind!r} rule for a literal over {' '.join(arguments)}")
+
+    def add(self, tx, object_id: str, role: str, **parameters) -> None:
+        """Add a brick, area, slot or gripper (``role``) in the blackboard transaction ``tx``."""
+        board_type, extra = self.board[role]
+        tx.add(object_id, board_type, **extra, **parameters)
