@@ -48,6 +48,11 @@ def stage(manager, data, state):
     stage.prepare([])
     stage.restore_scene()
     yield stage
+    if app.controller.current is not None:  # a test that failed mid-plan (held, say): end it, or close waits
+        try:
+            app.controller.stop()
+        except Exception:  # noqa: BLE001 - it may have ended meanwhile
+            pass
     app.close()
 
 
