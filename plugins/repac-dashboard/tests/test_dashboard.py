@@ -29,6 +29,9 @@ def stage1(manager):
     cell = manager.make_robot("mujoco_cell", {"data_dir": str(LEGO)})
     app = Application(manager=manager, robot=cell)
     yield app, cell
+    current = app.controller.current
+    if current is not None and str(current.status) not in ("done", "failed", "stopped"):
+        current.stop()  # never leave a held task behind: close() waits for it
     app.close()
 
 
@@ -76,7 +79,7 @@ def test_task_panel_hold_unhold_and_stop(stage1) -> None:
     time.sleep(0.2)
     panel.buttons["hold"].click()
     for _ in range(100):
-        if str(task.status) == "held":
+        if str(task.status) == "held" and "held" in panel.status.value:  # the panel polls every 0.2 s
             break
         time.sleep(0.05)
     assert str(task.status) == "held" and "held" in panel.status.value
