@@ -51,9 +51,9 @@ def bench(session: nox.Session) -> None:
 
 @nox.session(default=False)
 def demo(session: nox.Session) -> None:
-    """Run the demo: a stage-1 plan on the installed skills."""
+    """Run the demo on the simulated cell: stages 1, 2 and 3 in a row (posargs go to `repac demo`)."""
     install_repac(session)
-    session.run("repac", "run", "domains/basic/hello.yaml", *session.posargs, env={"MUJOCO_GL": "egl"})
+    session.run("repac", "demo", *session.posargs, env={"MUJOCO_GL": "egl"})
 
 
 @nox.session(default=False)
