@@ -53,3 +53,13 @@ def outputs_text(nb) -> str:
 
 def image_count(nb) -> int:
     return sum("image/png" in out.get("data", {}) for cell in nb.cells for out in cell.get("outputs", []))
+
+
+@pytest.fixture(scope="session")
+def nb():
+    """The helpers above, as a fixture (so the tests also run from the repository root with
+    other plugins' conftest modules, and with --import-mode=importlib)."""
+    from types import SimpleNamespace
+
+    return SimpleNamespace(execute=execute_notebook, text=outputs_text, images=image_count, ROOT=ROOT,
+                           NOTEBOOKS=NOTEBOOKS)

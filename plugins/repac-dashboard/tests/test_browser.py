@@ -18,8 +18,9 @@ import urllib.request
 from pathlib import Path
 
 import pytest
-from conftest import NOTEBOOKS, ROOT
 
+ROOT = Path(__file__).resolve().parents[3]
+NOTEBOOKS = ROOT / "notebooks"
 CHROMIUM = Path("/usr/bin/chromium")
 ARGS = ["--headless", "--no-sandbox", "--enable-unsafe-swiftshader", "--disable-background-networking",
         "--disable-component-update", "--no-first-run", "--disable-sync"]

@@ -6,9 +6,9 @@ import threading
 import time
 
 import pytest
-from conftest import ROOT
+from pathlib import Path
 
-LEGO = ROOT / "domains" / "lego"
+LEGO = Path(__file__).resolve().parents[3] / "domains" / "lego"
 
 
 @pytest.fixture(scope="module")

@@ -9,7 +9,6 @@ queued, and check what the dashboard shows.
 from __future__ import annotations
 
 import pytest
-from conftest import execute_notebook, image_count, outputs_text
 
 FAST = {"REPAC_VIEW_PACE": "0"}  # the live view as fast as the simulation runs
 
@@ -26,36 +25,36 @@ print("DASHBOARD-OK", dash.tasks.progress.value, len(dash.tasks.events), dash.ce
 '''
 
 
-def test_stage1_notebook() -> None:
-    nb, seconds = execute_notebook("01_stage1_predefined_products", [CHECK_DASHBOARD], FAST)
-    text = outputs_text(nb)
+def test_stage1_notebook(nb) -> None:
+    book, seconds = nb.execute("01_stage1_predefined_products", [CHECK_DASHBOARD], FAST)
+    text = nb.text(book)
     assert "DASHBOARD-OK" in text
     assert "tower: done" in text and "pyramid: done" in text
-    assert image_count(nb) >= 3  # camera before, placement plot, camera after
+    assert nb.images(book) >= 3  # camera before, placement plot, camera after
     print(f"01 executed in {seconds:.1f} s")
 
 
-def test_marketplace_notebook() -> None:
-    nb, seconds = execute_notebook("00_marketplace", [], FAST)
-    text = outputs_text(nb)
+def test_marketplace_notebook(nb) -> None:
+    book, seconds = nb.execute("00_marketplace", [], FAST)
+    text = nb.text(book)
     assert "pick_brick" in text and "would install: repac-skills-lego" in text
-    assert image_count(nb) >= 1
+    assert nb.images(book) >= 1
     print(f"00 executed in {seconds:.1f} s")
 
 
-def test_stage2_notebook() -> None:
-    nb, seconds = execute_notebook("02_stage2_customised_products", [CHECK_DASHBOARD], FAST)
-    text = outputs_text(nb)
+def test_stage2_notebook(nb) -> None:
+    book, seconds = nb.execute("02_stage2_customised_products", [CHECK_DASHBOARD], FAST)
+    text = nb.text(book)
     assert "DASHBOARD-OK" in text and "changed" in text and "stage 2" in text
-    assert image_count(nb) >= 3
+    assert nb.images(book) >= 3
     print(f"02 executed in {seconds:.1f} s")
 
 
-def test_stage3_notebook() -> None:
-    nb, seconds = execute_notebook("03_stage3_autonomous_refill", [CHECK_DASHBOARD], FAST)
-    text = outputs_text(nb)
+def test_stage3_notebook(nb) -> None:
+    book, seconds = nb.execute("03_stage3_autonomous_refill", [CHECK_DASHBOARD], FAST)
+    text = nb.text(book)
     assert "DASHBOARD-OK" in text
     assert "8/8 slots hold one brick of their type" in text
     assert "steps planned by fast_downward" in text
-    assert image_count(nb) >= 4
+    assert nb.images(book) >= 4
     print(f"03 executed in {seconds:.1f} s")
