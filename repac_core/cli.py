@@ -137,11 +137,12 @@ def _domain_check(manager: SkillsManager, args: argparse.Namespace) -> int:
 
 
 def _add_market_commands(commands: Any) -> None:
-    """The marketplace and skill-author commands (``repac market ...``, ``repac skill new``)."""
-    try:
-        from .market.cli import add_commands
-    except ImportError:  # the marketplace package is optional while it is being built
-        return
+    """The marketplace and skill-author commands (``repac market ...``, ``repac skill new``).
+
+    Called after the ``run`` and ``mission`` parsers exist: it adds ``--fetch-missing`` to them.
+    """
+    from .market.cli import add_commands
+
     add_commands(commands)
 
 
@@ -201,8 +202,14 @@ def build_parser(manager: SkillsManager) -> argparse.ArgumentParser:
     return parser
 
 
+#: Commands that only read the marketplace's catalogue: they load no installed plugin,
+#: so browsing never imports or runs skill code.
+_BROWSING = {("market", "search"), ("market", "show"), ("market", "list"), ("market", "serve")}
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    manager = SkillsManager()
+    words = tuple(sys.argv[1:] if argv is None else argv)[:2]
+    manager = SkillsManager(installed=words not in _BROWSING)
     manager.load()
     parser = build_parser(manager)
     args = parser.parse_args(argv)

@@ -97,8 +97,10 @@ class KnowledgeBase:
             if rule.kind == "link" and identity:  # atoms of others that name this object
                 for source in list(self._sources.get((rule.parameter, object_id), ())):
                     self._recompute(source, rule)
-            if rule.kind == "same" and (identity or rule.parameter in changed):
-                self._refresh_pairs_with(object_id, rule, old)
+            if rule.kind == "same" and (identity or rule.parameter in changed) and (
+                    self._fits(object_id, rule.types[1])
+                    or old_type is not None and self.domain.is_a(old_type, rule.types[1])):
+                self._refresh_pairs_with(object_id, rule, old)  # only a second argument has such pairs
         for target, rule in targets:
             self._recompute(target, rule)
 
@@ -154,16 +156,20 @@ class KnowledgeBase:
         """(rule ?x object_id) for every ?x sharing the old or the new value."""
         values = (old or {}).get(rule.parameter), self._values.get(object_id, {}).get(rule.parameter)
         peers = set().union(*(self._same.get((rule.parameter, v), set()) for v in values if v is not None))
+        second = self._fits(object_id, rule.types[1])
         for peer in peers - {object_id}:
+            if not self._fits(peer, rule.types[0]):
+                continue  # not a first argument: it owns no such atom (its type changing recomputes it)
             atom = (rule.predicate, peer, object_id)
-            owned = self._owned.setdefault((peer, rule.predicate), set())
-            keep = (self._fits(peer, rule.types[0]) and self._fits(object_id, rule.types[1])
-                    and self._values[peer].get(rule.parameter) == self._values[object_id].get(rule.parameter))
+            keep = (second and self._values[peer].get(rule.parameter)
+                    == self._values[object_id].get(rule.parameter))
             if keep:
-                owned.add(atom)
+                self._owned.setdefault((peer, rule.predicate), set()).add(atom)
                 self._atoms.add(atom)
             else:
-                owned.discard(atom)
+                owned = self._owned.get((peer, rule.predicate))
+                if owned is not None:
+                    owned.discard(atom)
                 self._atoms.discard(atom)
 
     def close(self) -> None:

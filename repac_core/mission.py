@@ -86,25 +86,26 @@ def _sexpr(text: str, source: str) -> Any:
 
 
 def _expand(form: list[Any], objects: dict[str, str], domain: Domain, source: str, where: str,
-            binding: dict[str, str] | None = None) -> list[Literal]:
+            binding: dict[str, str] | None = None, lowered: dict[str, str] | None = None) -> list[Literal]:
     binding = binding or {}
+    if lowered is None:  # once per formula, not once per literal (a forall over N objects: N literals)
+        lowered = {name.lower(): name for name in objects}
     head = form[0] if form else None
     if head == "and":
-        return [lit for sub in form[1:] for lit in _expand(sub, objects, domain, source, where, binding)]
+        return [lit for sub in form[1:] for lit in _expand(sub, objects, domain, source, where, binding, lowered)]
     if head == "forall":
         if len(form) != 3 or not isinstance(form[1], list):
             raise MissionError(f"{source}: {where}: expected (forall (?x - type) formula)")
         variables = _typed_variables(form[1], domain, source, where)
         results: list[Literal] = []
         for values in _combinations(variables, objects, domain):
-            results += _expand(form[2], objects, domain, source, where, {**binding, **values})
+            results += _expand(form[2], objects, domain, source, where, {**binding, **values}, lowered)
         return results
     text = _render(form, binding)
     try:
         literal = parse_literal(text)
     except ValueError as error:
         raise MissionError(f"{source}: {where}: {error}") from error
-    lowered = {name.lower(): name for name in objects}
     literal = Literal(literal.predicate, tuple(lowered.get(a, a) for a in literal.arguments), literal.negated)
     try:
         domain.check_literal(literal, objects, f"{source}: {where}")

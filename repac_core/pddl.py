@@ -9,7 +9,7 @@ requirements the domain declares. It also writes PDDL problem files.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from .description import Literal
@@ -41,6 +41,7 @@ class Domain:
     parents: dict[str, str | None]  # type -> parent type (None for 'object')
     predicates: dict[str, Predicate]
     actions: dict[str, Action]
+    _is_a: dict[tuple[str, str], bool] = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @classmethod
     def read(cls, path: str | Path) -> Domain:
@@ -79,7 +80,14 @@ class Domain:
 
     # -- types -------------------------------------------------------------------
     def is_a(self, type_name: str, wanted: str) -> bool:
-        """Whether ``type_name`` is ``wanted`` or one of its subtypes."""
+        """Whether ``type_name`` is ``wanted`` or one of its subtypes (memoised: the KB asks per atom)."""
+        key = (type_name, wanted)
+        known = self._is_a.get(key)
+        if known is None:
+            known = self._is_a[key] = self._walk_is_a(type_name, wanted)
+        return known
+
+    def _walk_is_a(self, type_name: str, wanted: str) -> bool:
         seen: set[str] = set()
         current: str | None = type_name
         while current is not None and current not in seen:

@@ -127,7 +127,8 @@ class TaskPlanner:
                                  "unreachable as a whole (for example fewer bricks of a type than slots to fill)"
                                  ) from error
         solved = time.perf_counter()
-        actions = [parse_action(line, self.kb.objects) for line in lines]
+        spelled = {name.lower(): name for name in self.kb.objects}  # once, not once per plan line
+        actions = [parse_action(line, self.kb.objects, spelled) for line in lines]
         plan = self.to_plan(mission, actions)
         done = time.perf_counter()
         return PlanResult(mission, backend.name, problem, problem_file, actions, plan, done - started,
@@ -153,12 +154,14 @@ def _pddl_name(text: str) -> str:
     return name if name[0].isalpha() else f"m-{name}"
 
 
-def parse_action(line: str, objects: Iterable[str]) -> tuple[str, tuple[str, ...]]:
+def parse_action(line: str, objects: Iterable[str],
+                 spelled: Mapping[str, str] | None = None) -> tuple[str, tuple[str, ...]]:
     """``(pick_brick b1 table gripper)`` -> name and arguments, with the KB's spelling of ids."""
     tokens = line.strip().strip("()").split()
     if not tokens:
         raise PlanningError(f"cannot read plan line {line!r}")
-    spelled = {name.lower(): name for name in objects}
+    if spelled is None:
+        spelled = {name.lower(): name for name in objects}
     return tokens[0].lower(), tuple(spelled.get(t.lower(), t) for t in tokens[1:])
 
 

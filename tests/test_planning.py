@@ -143,6 +143,21 @@ def test_a_planner_timeout_has_its_own_message(tmp_path):
     with pytest.raises(PlannerTimeout, match="found no plan within 1 s.*unreachable as a whole"):
         app.planner.plan(app.planner.parse_mission(REFILL))
     app.close()
+    assert not _planner_processes(), "a timed-out planner leaves no process behind"
+
+
+def _planner_processes() -> list[str]:
+    from pathlib import Path
+
+    found = []
+    for cmdline in Path("/proc").glob("[0-9]*/cmdline"):
+        try:
+            text = cmdline.read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:
+            continue
+        if "repac-fd-" in text:
+            found.append(text)
+    return found
 
 
 def test_a_missing_backend_and_unsupported_requirements_are_named(tmp_path):

@@ -40,12 +40,14 @@ def _compat(release: Release) -> str:
 
 
 def _installed_note(release: Release, skill: str, manager: SkillsManager) -> str:
-    entry = manager.skills.get(skill)
-    if entry is None:
+    """From the installed distributions' metadata only: browsing imports no plugin."""
+    from importlib import metadata
+
+    try:
+        version = metadata.version(release.project)
+    except metadata.PackageNotFoundError:
         return "no"
-    if canonicalize_name(entry.plugin.distribution) == release.project:
-        return f"yes ({entry.plugin})"
-    return f"no; the name is taken by the installed {entry.plugin} (installing would clash)"
+    return f"yes ({release.project} {version})"
 
 
 # -- handlers -------------------------------------------------------------------------------

@@ -19,6 +19,10 @@ def _factory(config: dict[str, Any]) -> Any:
     return MujocoCell(config)
 
 
+#: What the cell can do, known before it is built (the marketplace checks skills against it).
+_factory.capabilities = frozenset({"joint_motion", "cartesian_motion", "gripper", "rgbd_camera"})
+
+
 @hookimpl
 def repac_register_robots(register: Callable[[str, Callable[[dict[str, Any]], Any]], None]) -> None:
     """Register the simulated LEGO cell as the robot ``mujoco_cell``."""

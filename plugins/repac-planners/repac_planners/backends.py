@@ -7,7 +7,9 @@ cleanly and a crash in a planner cannot take the robot controller with it.
 from __future__ import annotations
 
 import importlib.util
+import os
 import re
+import signal
 import subprocess
 import sys
 import tempfile
@@ -23,13 +25,32 @@ _FD_ALIASES = {"lama-first", "lama", "seq-opt-lmcut", "seq-opt-bjolp", "seq-sat-
 
 
 def _run(command: list[str], timeout: float, cwd: Path, who: str) -> subprocess.CompletedProcess:
+    """Run a planner in its own process group, so that a timeout (or an interrupt) ends all of it:
+    Fast Downward's driver starts the translator and the search as further processes, which a
+    plain ``subprocess.run(timeout=...)`` would leave running when it kills the driver."""
     try:
-        return subprocess.run(command, cwd=cwd, capture_output=True, text=True, timeout=timeout)
-    except subprocess.TimeoutExpired as error:
-        raise PlannerTimeout(f"planner {who!r} found no plan within {timeout:g} s (the time limit; "
-                             "raise [components.planner] timeout or simplify the mission)") from error
+        process = subprocess.Popen(command, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                   start_new_session=True)
     except OSError as error:
         raise PlanningError(f"planner {who!r} could not be started: {error}") from error
+    try:
+        stdout, stderr = process.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired as error:
+        _end_group(process)
+        raise PlannerTimeout(f"planner {who!r} found no plan within {timeout:g} s (the time limit; "
+                             "raise [components.planner] timeout or simplify the mission)") from error
+    except BaseException:  # KeyboardInterrupt and the like: leave nothing running
+        _end_group(process)
+        raise
+    return subprocess.CompletedProcess(command, process.returncode, stdout, stderr)
+
+
+def _end_group(process: subprocess.Popen) -> None:
+    try:
+        os.killpg(process.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+    process.communicate()
 
 
 def _plan_lines(text: str) -> list[str]:
