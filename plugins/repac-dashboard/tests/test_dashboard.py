@@ -87,7 +87,8 @@ def test_task_panel_hold_unhold_and_stop(stage1) -> None:
     time.sleep(0.3)
     assert panel.progress.value == done  # nothing moves on while held
     panel.buttons["unhold"].click()
-    time.sleep(0.3)
+    time.sleep(0.05)  # unpaced, the tower is done in about a second
+    assert panel.progress.value < panel.progress.max or str(task.status) == "running"
     panel.buttons["stop"].click()
     assert str(panel.wait(30)) == "stopped"
     assert "stopped" in panel.status.value and "stopped on request" in panel.message.value
