@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import nox
@@ -51,14 +52,33 @@ def bench(session: nox.Session) -> None:
 
 @nox.session(default=False)
 def demo(session: nox.Session) -> None:
-    """Run the demo on the simulated cell: stages 1, 2 and 3 in a row (posargs go to `repac demo`)."""
-    install_repac(session)
-    session.run("repac", "demo", *session.posargs, env={"MUJOCO_GL": "egl"})
+    """The path users follow: publish the plugins to skill-repo/, install them from there into a
+    fresh robot environment, and run `repac demo` on the simulated cell (posargs go to it)."""
+    tmp = Path(session.create_tmp())
+    index = tmp / "skill-repo"  # published afresh, so the demo never installs a stale wheel
+    shutil.rmtree(index, ignore_errors=True)
+    _publish_plugins(session, "--index", str(index))
+    robot = tmp / "robot-env"
+    session.run("python", "-m", "venv", "--clear", str(robot))
+    python, repac = str(robot / "bin" / "python"), str(robot / "bin" / "repac")
+    session.run(python, "-m", "pip", "install", "-q", ".", external=True)
+    session.run(repac, "market", "install", *DEMO_PACKAGES, "--index", str(index), external=True)
+    session.run(repac, "skills", "list", "--strict", external=True)
+    session.run(repac, "demo", *session.posargs, env={"MUJOCO_GL": "egl"}, external=True)
+
+
+#: What the demo's robot installs from the marketplace (their marketplace dependencies come along).
+DEMO_PACKAGES = ("repac-cell-mujoco", "repac-skills-lego", "repac-skills-vision", "repac-planners")
 
 
 @nox.session(default=False)
 def publish(session: nox.Session) -> None:
     """Publish every package in plugins/ into skill-repo/."""
+    _publish_plugins(session, *session.posargs)
+
+
+def _publish_plugins(session: nox.Session, *extra: str) -> None:
+    """Every plugin with a ``repac`` entry point, into skill-repo/ (or the ``--index`` in ``extra``)."""
     packages = []
     for plugin in PLUGINS:  # a package with no repac entry point (a notebook helper) is no marketplace item
         if nox.project.load_toml(plugin / "pyproject.toml").get("project", {}).get("entry-points", {}).get("repac"):
@@ -66,5 +86,6 @@ def publish(session: nox.Session) -> None:
         else:
             session.log(f"skipping {plugin.relative_to(ROOT)}: it has no entry point in the 'repac' group")
     install_repac(session)  # publishing loads each wheel's entry points: their dependencies must import
-    session.run("repac", "market", "publish", "--allow-no-skills", "--skip-existing", "--index", "skill-repo",
-                *packages, *session.posargs, env={"MUJOCO_GL": "egl"})
+    index = ["--index", "skill-repo"] if "--index" not in extra else []
+    session.run("repac", "market", "publish", "--allow-no-skills", "--skip-existing", *index,
+                *packages, *extra, env={"MUJOCO_GL": "egl"})
