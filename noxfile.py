@@ -36,6 +36,13 @@ def tests(session: nox.Session) -> None:
 
 
 @nox.session(default=False)
+def notebooks(session: nox.Session) -> None:
+    """Execute every notebook headless on the simulated cell and drive one in Chromium."""
+    install_repac(session, "test")
+    session.run("pytest", "plugins/repac-dashboard/tests", *session.posargs, env={"MUJOCO_GL": "egl"})
+
+
+@nox.session(default=False)
 def lint(session: nox.Session) -> None:
     """Check the code with ruff."""
     session.install(*nox.project.dependency_groups(PYPROJECT, "lint"))
