@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 from pathlib import Path
 
@@ -27,9 +28,19 @@ def install_repac(session: nox.Session, *groups: str) -> None:
     session.install("-e", ".", *editables, *extras)
 
 
+def ensure_chromium(session: nox.Session) -> None:
+    """The browser test drives Debian's Chromium, never a downloaded browser: install it as root."""
+    if shutil.which("chromium") is None and hasattr(os, "geteuid") and os.geteuid() == 0 and shutil.which("apt-get"):
+        session.run("apt-get", "update", "-qq", external=True)
+        session.run("apt-get", "install", "-y", "-qq", "chromium", external=True)
+    elif shutil.which("chromium") is None:
+        session.warn("no chromium here (apt-get install -y chromium): the browser test will be skipped")
+
+
 @nox.session
 def tests(session: nox.Session) -> None:
     """Run the test suite of the core and of every plugin."""
+    ensure_chromium(session)
     install_repac(session, "test")
     paths = ["tests", *(str((p / "tests").relative_to(ROOT)) for p in PLUGINS if (p / "tests").is_dir())]
     session.run("pytest", *(session.posargs or paths), env={"MUJOCO_GL": "egl"})
@@ -38,6 +49,7 @@ def tests(session: nox.Session) -> None:
 @nox.session(default=False)
 def notebooks(session: nox.Session) -> None:
     """Execute every notebook headless on the simulated cell and drive one in Chromium."""
+    ensure_chromium(session)
     install_repac(session, "test")
     session.run("pytest", "plugins/repac-dashboard/tests", *session.posargs, env={"MUJOCO_GL": "egl"})
 
