@@ -113,7 +113,11 @@ def _check_aliases(aliases: Mapping[str, Any]) -> dict[str, dict[str, str]]:
 
 def make_blackboard_service(config: Mapping[str, Any]) -> ObjectBinding:
     """Factory of the ``blackboard`` component: ``path`` (SQLite file; default
-    ``repac-state.sqlite`` in the working directory, ``":memory:"`` for none), ``aliases``."""
+    ``repac-state.sqlite`` in the working directory, ``":memory:"`` for none), ``aliases``
+    (skill -> {its name: the board's name}) and ``subtypes`` (object type -> parent type)."""
+    unknown = sorted(set(config) - {"path", "aliases", "subtypes"})
+    if unknown:
+        raise ConfigError("<blackboard>", unknown[0], "unknown key (keys: path, aliases, subtypes)")
     path = config.get("path", "repac-state.sqlite")
     if not isinstance(path, str):
         raise ConfigError("<blackboard>", "path", "must be a file path")

@@ -78,3 +78,14 @@ def test_the_robot_factory_gets_the_robot_table(tmp_path):
     app = Application.from_file(path, manager=manager)
     assert app.robot == "a robot" and built == [{"speed": 0.5}]
     assert app.context.robot == "a robot"
+
+
+def test_an_unknown_blackboard_setting_is_named(tmp_path):
+    from support import manager_with
+
+    from repac_core.app import Application
+
+    path = tmp_path / "repac.toml"
+    path.write_text("[application]\nstage = 2\n[components.blackboard]\npth = 'x.sqlite'\n")
+    with pytest.raises(ConfigError, match="components.blackboard: .*pth: unknown key"):
+        Application.from_file(path, manager=manager_with())

@@ -15,31 +15,14 @@ from collections.abc import Iterable, Sequence
 from typing import Any
 
 from repac_core import PlanError, RepacError, SkillDescription
+from repac_core.blackboard import Blackboard
+from repac_core.object_binding import ObjectBinding
 from repac_core.plan import ActionPlan, Ref
 
 from .skills import AssignTarget, LegoSkillError, ObjectSkill
 from .world import ObjectView, WorldCopy, apply_effects, effect_parameters, unmet_preconditions
 
 _UNKNOWN = object()  # a value only the run will tell (the result of a step not tried out)
-
-
-class _Binding:
-    """Stand-in for the blackboard component when none is given: no aliases, the LEGO subtypes."""
-
-    def __init__(self, subtypes: dict[str, str]) -> None:
-        self.subtypes = subtypes
-
-    def name_on_board(self, skill: str, name: str) -> str:
-        return name
-
-    def is_a(self, object_type: str, wanted: str) -> bool:
-        seen: set[str] = set()
-        while object_type not in seen:
-            if object_type == wanted:
-                return True
-            seen.add(object_type)
-            object_type = self.subtypes.get(object_type, object_type)
-        return False
 
 
 def _known_ids(world: WorldCopy, wanted: str, binding: Any) -> str:
@@ -120,7 +103,7 @@ def check_plans(plans: Sequence[ActionPlan], objects: Iterable[Any], skill_class
     """
     from .world import SUBTYPES
 
-    binding = binding or _Binding(subtypes or SUBTYPES)
+    binding = binding or ObjectBinding(Blackboard(), subtypes=subtypes or SUBTYPES)  # no aliases
     world = WorldCopy(objects)
     for plan in plans:
         results: dict[str, dict[str, Any]] = {}
