@@ -6,12 +6,11 @@ execute them on the real simulated cell.
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import nbformat
 from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
-
-import sys
 
 sys.path.insert(0, str(Path(__file__).resolve().parent / "_src"))
 from common import SETUP  # noqa: E402

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import threading
 import time
+from pathlib import Path
 
 import pytest
-from pathlib import Path
 
 LEGO = Path(__file__).resolve().parents[3] / "domains" / "lego"
 
@@ -110,6 +110,7 @@ def test_task_panel_reports_a_bad_edit_without_running(stage1) -> None:
 
 def test_blackboard_and_kb_views_follow_changes(manager) -> None:
     from repac_core.blackboard import Blackboard
+
     from repac_dashboard import BlackboardView
 
     board = Blackboard()

@@ -8,8 +8,6 @@ queued, and check what the dashboard shows.
 
 from __future__ import annotations
 
-import pytest
-
 FAST = {"REPAC_VIEW_PACE": "0"}  # the live view as fast as the simulation runs
 
 CHECK_DASHBOARD = '''

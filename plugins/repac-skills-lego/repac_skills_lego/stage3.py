@@ -261,7 +261,8 @@ def run(app: Application, cell: Any, data: Stage2Data, scene: Scene, out: Callab
         return result
     missing, seen = task.results["missing"], task.results["detect"]
     result.missing, result.detected = missing["count"], seen["count"]
-    out(f"  missing parts: {missing['count']} ({', '.join(f'{n} {t}' for t, n in missing['by_type'].items()) or 'none'})")
+    by_type = ", ".join(f"{n} {t}" for t, n in missing["by_type"].items()) or "none"
+    out(f"  missing parts: {missing['count']} ({by_type})")
     out(f"  detected in the working area: {seen['count']} brick(s)"
         + (f", {seen['unresolved']} unresolved blob(s)" if seen["unresolved"] else ""))
     for brick in seen["bricks"]:
@@ -314,9 +315,10 @@ def run_stage3(manager: Any, args: argparse.Namespace,
         _remove_state(state)  # the scene is new every run: so is what the robot knows of it
         cell = manager.make_robot(ROBOT_NAME, {"data_dir": str(data.folder)})
         scene = set_up_scene(cell, data, seed, filled, extra)
-        app = make_application(manager, cell, data, state, backend=getattr(args, "backend", None) or "fast_downward",
-                               timeout=float(getattr(args, "timeout", 60.0)), attempts=int(getattr(args, "attempts", 3)),
-                               workdir=getattr(args, "plans", None))
+        app = make_application(manager, cell, data, state,
+                               backend=getattr(args, "backend", None) or "fast_downward",
+                               timeout=float(getattr(args, "timeout", 60.0)),
+                               attempts=int(getattr(args, "attempts", 3)), workdir=getattr(args, "plans", None))
     except (RepacError, FileNotFoundError, ValueError) as error:
         print(f"stage 3: {error}", file=sys.stderr)
         return 2

@@ -81,7 +81,8 @@ def test_a_skill_whose_precondition_does_not_hold_is_refused_naming_the_literal(
     joints, before = cell.joint_positions(), board.to_json()
     task = app.run(app.parse_plan({"steps": [{"skill": "pick_brick", "parameters": {
         "brick": brick, "location": "table", "gripper": "gripper"}}]}), timeout=30)
-    other = next(s.id for s in board.query("storage_slot") if s.id != slot and s["brick_type"] != cell.bricks[brick].brick_type)
+    own_type = cell.bricks[brick].brick_type
+    other = next(s.id for s in board.query("storage_slot") if s.id != slot and s["brick_type"] != own_type)
     wrong = app.run(app.parse_plan({"steps": [{"skill": "place_brick", "parameters": {
         "brick": brick, "location": other, "gripper": "gripper"}}]}), timeout=30)
     app.close()
