@@ -1,6 +1,17 @@
 """repac: a framework for skills-based industrial robot applications.
 
-The public API is what this module exports; everything else is internal.
+The public API is what this module exports, plus a few modules for what not every
+application needs (so that a stage-1 application never loads them):
+
+- ``repac_core.app``: :class:`~repac_core.app.Application`, a configured robot with its
+  robot and task controllers (``submit``, ``run``, ``run_mission``);
+- ``repac_core.blackboard``: the skills blackboard (stage 2);
+- ``repac_core.kb``, ``repac_core.mission``, ``repac_core.planning``: the knowledge base,
+  missions and the task planner (stage 3);
+- ``repac_core.market``: the skills marketplace; ``repac_core.testing``: the pytest plugin
+  for skill authors.
+
+Everything else is internal.
 """
 
 from .composite import (
