@@ -77,6 +77,12 @@ class MujocoCell:
         self._finger_v = [m.jnt_dofadr[m.joint(n).id] for n in scene.FINGER_JOINTS]
         self._pads = [m.geom(n).id for n in scene.PAD_GEOMS]
         self._gripper_bodies = {m.body(n).id for n in ("gripper", "finger_left", "finger_right")}
+        self._geom_body: list[int] = m.geom_bodyid.tolist()
+        # Views of the model's and data's buffers (fixed for their lifetime), fetched once:
+        # every attribute access on MjData/MjModel builds a new array object.
+        d = self.mjdata
+        self._ctrl, self._qpos, self._qvel = d.ctrl, d.qpos, d.qvel
+        self._forcerange = m.actuator_forcerange
 
     def _setup_limits(self, config: dict[str, Any]) -> None:
         cell, arm, grip = self.data.cell, self.data.cell["arm"], self.data.cell["gripper"]
@@ -133,7 +139,8 @@ class MujocoCell:
         return make_pose(pos, quat)
 
     def gripper_width(self) -> float:
-        return float(sum(self.mjdata.qpos[j] for j in self._finger_q))
+        qpos = self._qpos
+        return float(sum(qpos[j] for j in self._finger_q))
 
     def gripper_state(self) -> GripperState:
         """Width (m), squeezing force (N, the weaker pad's normal force on the held
@@ -295,29 +302,38 @@ class MujocoCell:
     def _command_arm(self, q: np.ndarray | None, qdot: np.ndarray | None) -> None:
         """Servo setpoints; None keeps the position setpoint / zeroes the velocity one."""
         if q is not None:
-            self._q_ref = np.asarray(q, float).copy()
-        self.mjdata.ctrl[self._act_pos] = self._q_ref
-        self.mjdata.ctrl[self._act_vel] = 0.0 if qdot is None else qdot
+            self._q_ref = np.array(q, dtype=float)  # always a copy
+        ctrl = self._ctrl
+        ctrl[self._act_pos] = self._q_ref
+        ctrl[self._act_vel] = 0.0 if qdot is None else qdot
+
+    def _command_arm_fresh(self, q: np.ndarray, qdot: np.ndarray) -> None:
+        """``_command_arm(q, qdot)`` for a float array ``q`` nobody else holds (kept without a copy)."""
+        self._q_ref = q
+        ctrl = self._ctrl
+        ctrl[self._act_pos] = q
+        ctrl[self._act_vel] = qdot
 
     def _command_gripper(self, width: float) -> None:
         self._width_ref = float(width)
-        self.mjdata.ctrl[self._act_grip] = self._width_ref
+        self._ctrl[self._act_grip] = self._width_ref
 
     def _set_grip_force(self, force: float) -> None:
-        self.model.actuator_forcerange[self._act_grip] = (-force, force)
+        self._forcerange[self._act_grip] = (-force, force)
 
     def _arm_q(self) -> np.ndarray:
-        return self.mjdata.qpos[self._qadr].copy()
+        return self._qpos[self._qadr].copy()
 
     def _arm_still(self) -> bool:
-        return bool(np.max(np.abs(self.mjdata.qvel[self._dadr])) <= self.settle_speed)
+        return bool(np.abs(self._qvel[self._dadr]).max() <= self.settle_speed)
 
     def _arm_settled_on_setpoint(self) -> bool:
-        error = np.max(np.abs(self._arm_q() - self._q_ref))
+        error = np.abs(self._qpos[self._qadr] - self._q_ref).max()
         return bool(error <= self.settle_tolerance) and self._arm_still()
 
     def _finger_speed(self) -> float:
-        return float(max(abs(self.mjdata.qvel[v]) for v in self._finger_v))
+        qvel = self._qvel
+        return float(max([abs(qvel[v]) for v in self._finger_v]))
 
     def _pad_forces(self) -> dict[int, list[float]]:
         """Per touched body: total normal force from the left and the right pad."""
@@ -325,25 +341,32 @@ class MujocoCell:
         out: dict[int, list[float]] = {}
         if d.ncon == 0:
             return out
-        geoms = d.contact.geom  # (ncon, 2), read at once rather than contact by contact
+        # A handful of contacts: plain Python on one list beats a dozen numpy calls on tiny arrays.
+        contact = d.contact
+        geoms = contact.geom.tolist()  # (ncon, 2), read at once rather than contact by contact
         elliptic = m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
-        wrench = np.zeros(6)
+        geom_body, skip = self._geom_body, self._gripper_bodies
+        rows = efc_force = wrench = None
         for side, pad in enumerate(self._pads):
-            hit = np.flatnonzero((geoms[:, 0] == pad) | (geoms[:, 1] == pad))
-            if hit.size == 0:
-                continue
-            others = np.where(geoms[hit, 0] == pad, geoms[hit, 1], geoms[hit, 0])
-            if elliptic:  # the first constraint row of an elliptic contact is its normal force
-                rows = d.contact.efc_address[hit]
-                forces = np.where(rows >= 0, np.abs(d.efc_force[np.maximum(rows, 0)]), 0.0)
-            else:
-                forces = []
-                for i in hit:
-                    mujoco.mj_contactForce(m, d, int(i), wrench)
-                    forces.append(abs(float(wrench[0])))
-            for body, force in zip(m.geom_bodyid[others].tolist(), np.asarray(forces).tolist(), strict=True):
-                if body in self._gripper_bodies or body == 0:
+            for i, (g0, g1) in enumerate(geoms):
+                if g0 == pad:
+                    body = geom_body[g1]
+                elif g1 == pad:
+                    body = geom_body[g0]
+                else:
                     continue
+                if body in skip or body == 0:
+                    continue
+                if elliptic:  # the first constraint row of an elliptic contact is its normal force
+                    if rows is None:
+                        rows, efc_force = contact.efc_address.tolist(), d.efc_force
+                    row = rows[i]
+                    force = abs(float(efc_force[row])) if row >= 0 else 0.0
+                else:
+                    if wrench is None:
+                        wrench = np.zeros(6)
+                    mujoco.mj_contactForce(m, d, i, wrench)
+                    force = abs(float(wrench[0]))
                 out.setdefault(body, [0.0, 0.0])[side] += force
         return out
 

@@ -17,7 +17,20 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from .poses import quat_from_mat, rotation_error
+from .poses import quat_from_mat
+
+try:  # the gufunc np.linalg.solve calls for a vector right-hand side, without its Python checks
+    from numpy.linalg._umath_linalg import solve1 as _solve1
+except ImportError:  # pragma: no cover - another numpy layout
+    _solve1 = None
+
+
+def _solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.linalg.solve(a, b)`` for a float64 square ``a`` and vector ``b`` (a well-conditioned,
+    damped system here), the same LAPACK call at a fraction of the overhead."""
+    if _solve1 is None:
+        return np.linalg.solve(a, b)
+    return _solve1(a, b, signature="dd->d")
 
 
 @dataclass(frozen=True)
@@ -45,8 +58,8 @@ class Kinematics:
         self._model = model
         self._data = mujoco.MjData(model)
         ids = [model.joint(n).id for n in joint_names]
-        self._qadr = np.array([model.jnt_qposadr[i] for i in ids])
-        self._dadr = np.array([model.jnt_dofadr[i] for i in ids])
+        self._qadr = _as_slice([model.jnt_qposadr[i] for i in ids])
+        self._dadr = _as_slice([model.jnt_dofadr[i] for i in ids])
         self._site = model.site(site_name).id
         self.lower = np.array([model.jnt_range[i][0] for i in ids])
         self.upper = np.array([model.jnt_range[i][1] for i in ids])
@@ -54,6 +67,9 @@ class Kinematics:
         self.rotation_tolerance = rotation_tolerance
         self._jacp = np.zeros((3, model.nv))
         self._jacr = np.zeros((3, model.nv))
+        self._jac = np.zeros((6, len(ids)))
+        self._local = np.empty(3)
+        self._cur_mat = np.empty(9)
 
     def within_limits(self, q: Sequence[float], slack: float = 1e-9) -> bool:
         q = np.asarray(q)
@@ -63,6 +79,11 @@ class Kinematics:
         self._data.qpos[self._qadr] = q
         mujoco.mj_kinematics(self._model, self._data)
 
+    def position(self, q: Sequence[float]) -> np.ndarray:
+        """TCP position for joint vector ``q`` (``fk`` without the orientation)."""
+        self._set(np.asarray(q, dtype=float))
+        return self._data.site_xpos[self._site].copy()
+
     def fk(self, q: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
         """TCP position and (w, x, y, z) quaternion for joint vector ``q``."""
         self._set(np.asarray(q, dtype=float))
@@ -71,13 +92,19 @@ class Kinematics:
     def jacobian(self, q: Sequence[float]) -> np.ndarray:
         """6 x 6 TCP Jacobian (linear rows, then angular rows) at ``q``."""
         self._set(np.asarray(q, dtype=float))
-        return self._jacobian_here()
+        return self._jacobian_here().copy()
 
     def _jacobian_here(self) -> np.ndarray:
-        """The Jacobian at the joint vector last set (kinematics already computed)."""
+        """The Jacobian at the joint vector last set (kinematics already computed).
+
+        Written into a preallocated buffer: valid until the next call.
+        """
         mujoco.mj_comPos(self._model, self._data)
         mujoco.mj_jacSite(self._model, self._data, self._jacp, self._jacr, self._site)
-        return np.vstack([self._jacp[:, self._dadr], self._jacr[:, self._dadr]])
+        jac = self._jac
+        jac[:3] = self._jacp[:, self._dadr]
+        jac[3:] = self._jacr[:, self._dadr]
+        return jac
 
     def solve(
         self,
@@ -89,23 +116,46 @@ class Kinematics:
         max_step: float = 0.3,
     ) -> IKResult:
         """Damped least squares from ``seed``, clamped to the joint limits each step."""
-        q = np.clip(np.asarray(seed, dtype=float), self.lower, self.upper)
+        # The same iteration as ever, with less numpy overhead per step: preallocated
+        # buffers, slices instead of fancy indexing, math.sqrt instead of linalg.norm
+        # (which computes sqrt(x . x) too), minimum/maximum instead of np.clip.
+        lower, upper = self.lower, self.upper
+        q = np.minimum(np.maximum(np.asarray(seed, dtype=float), lower), upper)
+        position = np.asarray(position, dtype=float)
+        quat = np.asarray(quat, dtype=float)
         eye = np.eye(6)
+        ptol, rtol = self.position_tolerance, self.rotation_tolerance
+        data, site = self._data, self._site
+        local, cur_mat, cur = self._local, self._cur_mat, np.empty(4)
+        err = np.empty(6)
         perr = rerr = math.inf
         for it in range(max_iterations):
-            pos, cur = self.fk(q)
-            ep = position - pos
-            er = rotation_error(quat, cur)
-            perr, rerr = float(np.linalg.norm(ep)), float(np.linalg.norm(er))
-            if perr < self.position_tolerance and rerr < self.rotation_tolerance:
+            self._set(q)
+            ep = position - data.site_xpos[site]
+            mujoco.mju_mat2Quat(cur, data.site_xmat[site])
+            # rotation_error(quat, cur): world-frame rotation vector from cur to quat
+            mujoco.mju_subQuat(local, quat, cur)
+            mujoco.mju_quat2Mat(cur_mat, cur)
+            er = cur_mat.reshape(3, 3) @ local
+            perr, rerr = math.sqrt(float(ep.dot(ep))), math.sqrt(float(er.dot(er)))
+            if perr < ptol and rerr < rtol:
                 return IKResult(q, True, perr, rerr, it)
-            jac = self._jacobian_here()  # fk() just computed the kinematics at q
-            err = np.concatenate([ep, er])
+            jac = self._jacobian_here()  # the kinematics were just computed at q
+            err[:3], err[3:] = ep, er
             # Damping grows with the error: big steps far away, Gauss-Newton close.
             lam2 = damping**2 * (1.0 + 100.0 * float(err @ err))
-            dq = jac.T @ np.linalg.solve(jac @ jac.T + lam2 * eye, err)
-            biggest = float(np.max(np.abs(dq)))
+            dq = jac.T @ _solve(jac @ jac.T + lam2 * eye, err)
+            biggest = float(np.abs(dq).max())
             if biggest > max_step:
                 dq *= max_step / biggest
-            q = np.clip(q + dq, self.lower, self.upper)
+            q = np.minimum(np.maximum(q + dq, lower), upper)
         return IKResult(q, False, perr, rerr, max_iterations)
+
+
+def _as_slice(indices: Sequence[int]) -> slice | np.ndarray:
+    """Evenly spaced indices as a slice (a view: cheaper than fancy indexing)."""
+    idx = [int(i) for i in indices]
+    step = idx[1] - idx[0] if len(idx) > 1 else 1
+    if step > 0 and idx == list(range(idx[0], idx[-1] + 1, step)):
+        return slice(idx[0], idx[-1] + 1, step)
+    return np.array(idx)

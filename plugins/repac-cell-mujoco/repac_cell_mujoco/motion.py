@@ -119,15 +119,15 @@ class ArmMotion(_CellMotion):
         self._s, self._sdot = profile.at(self._clock)
         if self._clock >= profile.duration:
             self._sdot = 0.0
-        q, dq = self.path.eval(s_mid)
-        cell._cycle(lambda: cell._command_arm(q, dq * sdot_mid))
+        q, dq = self.path.eval(s_mid)  # fresh arrays: the cell may keep q without a copy
+        cell._cycle(lambda: cell._command_arm_fresh(q, dq * sdot_mid))
 
     def _settled(self) -> bool:
         cell = self._cell
-        error = np.max(np.abs(cell._arm_q() - self.path.q1))
         if cell._arm_settled_on_setpoint():
             return True
         if self._settle_time >= cell.settle_timeout:
+            error = np.max(np.abs(cell._arm_q() - self.path.q1))
             self._error = f"the arm did not settle on the target: {error:.2e} rad off after {self._settle_time:.2f} s"
             return True
         return False

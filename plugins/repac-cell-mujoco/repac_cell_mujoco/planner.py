@@ -71,7 +71,7 @@ class Planner:
             result = self.kinematics.solve(p0 + t * (position - p0), slerp(r0, quat, t), seed)
             if not result.converged:
                 raise RobotError(self._unreachable_message(position, result, f"at {t:.0%} of the line"))
-            if np.max(np.abs(result.q - knots[-1])) > _MAX_KNOT_JUMP:
+            if np.abs(result.q - knots[-1]).max() > _MAX_KNOT_JUMP:
                 raise RobotError(f"the straight line to {tuple(np.round(position, 4))} passes a singularity "
                                  f"or needs a configuration change at {t:.0%}")
             knots.append(result.q)
@@ -139,6 +139,6 @@ class Planner:
 
     def _tcp_path_length_rate(self, path: JointPath) -> float:
         """Largest |dp/ds| of the TCP along a joint-space line (sampled)."""
-        points = [self.kinematics.fk(path.eval(s)[0])[0] for s in np.linspace(0.0, 1.0, 33)]
+        points = [self.kinematics.position(path.eval(s)[0]) for s in np.linspace(0.0, 1.0, 33)]
         steps = np.linalg.norm(np.diff(np.array(points), axis=0), axis=1)
         return float(np.max(steps) * 32 * 1.05)

@@ -45,6 +45,7 @@ class SampledPath:
         # q(u) = c0 + c1 u + c2 u^2 + c3 u^3 on each segment, u in [0, 1]
         self._c = np.stack([p0, m0, -3 * p0 - 2 * m0 + 3 * p1 - m1, 2 * p0 + m0 - 2 * p1 + m1], axis=1)
         self._h = h
+        self._basis = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0 / h, 0.0, 0.0]])
         self.q0, self.q1 = self.knots[0], self.knots[-1]
         self._bounds = self._sample_bounds()
 
@@ -53,7 +54,10 @@ class SampledPath:
         x = min(max(s, 0.0), 1.0) * self._n
         i = min(int(x), self._n - 1)
         u = x - i
-        out = np.array([[1.0, u, u * u, u * u * u], [0.0, 1.0 / self._h, 2.0 * u / self._h, 3.0 * u * u / self._h]])
+        out, h = self._basis, self._h  # preallocated: only the u-dependent entries change
+        uu = u * u
+        out[0, 1], out[0, 2], out[0, 3] = u, uu, uu * u
+        out[1, 2], out[1, 3] = 2.0 * u / h, 3.0 * u * u / h
         q, dq = out @ self._c[i]  # one small matrix product for q and dq/ds
         return q, dq
 
