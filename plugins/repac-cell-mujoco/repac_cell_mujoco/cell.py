@@ -78,6 +78,7 @@ class MujocoCell:
         self._pads = [m.geom(n).id for n in scene.PAD_GEOMS]
         self._gripper_bodies = {m.body(n).id for n in ("gripper", "finger_left", "finger_right")}
         self._geom_body: list[int] = m.geom_bodyid.tolist()
+        self._pad_side = {pad: side for side, pad in enumerate(self._pads)}
         # Views of the model's and data's buffers (fixed for their lifetime), fetched once:
         # every attribute access on MjData/MjModel builds a new array object.
         d = self.mjdata
@@ -140,7 +141,7 @@ class MujocoCell:
 
     def gripper_width(self) -> float:
         qpos = self._qpos
-        return float(sum(qpos[j] for j in self._finger_q))
+        return float(sum([qpos[j] for j in self._finger_q]))
 
     def gripper_state(self) -> GripperState:
         """Width (m), squeezing force (N, the weaker pad's normal force on the held
@@ -150,8 +151,9 @@ class MujocoCell:
         best = 0.0
         for left, right in forces.values():
             best = max(best, min(left, right))
-        holding = best >= self._contact_threshold and self.gripper_width() > 5e-4
-        return GripperState(width=self.gripper_width(), force=best, holding=holding)
+        width = self.gripper_width()
+        holding = best >= self._contact_threshold and width > 5e-4
+        return GripperState(width=width, force=best, holding=holding)
 
     def held_object(self) -> str | None:
         """Name of the body both pads squeeze, or None (for tests and the blackboard)."""
@@ -345,16 +347,17 @@ class MujocoCell:
         contact = d.contact
         geoms = contact.geom.tolist()  # (ncon, 2), read at once rather than contact by contact
         elliptic = m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
-        geom_body, skip = self._geom_body, self._gripper_bodies
+        geom_body, skip, side_of = self._geom_body, self._gripper_bodies, self._pad_side
+        hits: tuple[list[tuple[int, int]], list[tuple[int, int]]] = ([], [])  # per pad: (contact, other geom)
+        for i, (g0, g1) in enumerate(geoms):
+            if g0 in side_of:
+                hits[side_of[g0]].append((i, g1))
+            if g1 in side_of:
+                hits[side_of[g1]].append((i, g0))
         rows = efc_force = wrench = None
-        for side, pad in enumerate(self._pads):
-            for i, (g0, g1) in enumerate(geoms):
-                if g0 == pad:
-                    body = geom_body[g1]
-                elif g1 == pad:
-                    body = geom_body[g0]
-                else:
-                    continue
+        for side, pad_hits in enumerate(hits):
+            for i, other in pad_hits:
+                body = geom_body[other]
                 if body in skip or body == 0:
                     continue
                 if elliptic:  # the first constraint row of an elliptic contact is its normal force

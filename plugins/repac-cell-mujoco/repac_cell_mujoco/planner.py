@@ -139,6 +139,7 @@ class Planner:
 
     def _tcp_path_length_rate(self, path: JointPath) -> float:
         """Largest |dp/ds| of the TCP along a joint-space line (sampled)."""
-        points = [self.kinematics.position(path.eval(s)[0]) for s in np.linspace(0.0, 1.0, 33)]
+        qs = path.q0 + np.linspace(0.0, 1.0, 33)[:, None] * (path.q1 - path.q0)  # path.eval(s)[0], all s at once
+        points = [self.kinematics.position(q) for q in qs]
         steps = np.linalg.norm(np.diff(np.array(points), axis=0), axis=1)
         return float(np.max(steps) * 32 * 1.05)
