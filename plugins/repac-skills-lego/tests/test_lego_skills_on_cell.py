@@ -4,6 +4,7 @@ controller, with a real SQLite blackboard (no mocks)."""
 from __future__ import annotations
 
 import math
+import time
 
 import pytest
 from repac_core import CompositeSkill, StateMachine
@@ -136,8 +137,14 @@ def test_hold_and_unhold_reach_the_primitive_inside_pick_brick(stage):
     wait_for(lambda: task.current_step == 1 and stage.cell.time > 1.0)
     threading.Thread(target=task.hold).start()
     wait_for(lambda: task.status is TaskStatus.HELD)
-    assert task.skill.state is State.HELD and task.skill.flow_run.child.state is State.HELD
+    assert task.skill.state is State.HELD
+    # The running child was held too -- unless the hold came just as one child had ended and
+    # the next not begun (about 1 run in 50): then there is nothing to forward it to.
+    child = task.skill.flow_run.child
+    assert child is None or child.state in (State.HELD, State.COMPLETE, State.RESETTING, State.IDLE), child
     frozen = stage.cell.time
+    time.sleep(0.2)
+    assert stage.cell.time == frozen, "nothing moves while the pick is HELD"
     assert stage.board.get("brick9")["location"] == "storage_0_1"  # nothing written while held
     task.unhold()
     assert task.wait(30) is TaskStatus.DONE, task.failure
