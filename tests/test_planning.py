@@ -206,3 +206,12 @@ def test_the_hand_written_domain_is_checked_against_the_skills():
         "action pick_brick: precondition (gripper-free ?gripper) is in the domain but not in skill 'pick_brick'",
         "action place_brick: no installed skill of that name",
     ]
+
+
+def test_an_optimal_search_on_request(tmp_path):
+    app, _ = _app(tmp_path, fast_downward={"search": "seq-opt-lmcut"})
+    result = app.planner.plan(app.planner.parse_mission(REFILL))
+    app.close()
+    assert len(result.plan.steps) == 6  # the shortest plan: one pick and one place per slot
+    with pytest.raises(PlanningError, match="fast_downward: unknown search 'fastest'"):
+        _app(tmp_path, fast_downward={"search": "fastest"})[0].planner.backend()
