@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from typing import TYPE_CHECKING, Any
 
-from .blackboard import Blackboard, Change
+from .blackboard import Blackboard, Change, ChangeKind
 from .description import Literal
 from .errors import PlanningError, PreconditionError
 from .pddl import Domain, write_problem
@@ -42,7 +42,7 @@ class KnowledgeBase:
         self._same_params = {r.parameter for r in self._rules if r.kind == "same"}
         self.changes_applied = 0
         with board._lock:
-            self._on_changes([Change("added", o.id, None, o) for o in board])  # type: ignore[arg-type]
+            self._on_changes([Change(ChangeKind.ADDED, o.id, None, o) for o in board])
             self._unsubscribe = board.subscribe(self._on_changes)
 
     # -- reading ---------------------------------------------------------------
