@@ -1,4 +1,4 @@
-"""Timing helpers shared by the benchmarks in this folder (not a benchmark itself)."""
+"""Timing helpers and a no-op skill shared by the benchmarks in this folder (not a benchmark itself)."""
 
 from __future__ import annotations
 
@@ -6,6 +6,8 @@ import gc
 import statistics
 import time
 from collections.abc import Callable
+
+from repac_core import PrimitiveSkill, SkillDescription
 
 
 def per_unit(run: Callable[[int], object], units: int, repeat: int = 7) -> float:
@@ -85,3 +87,14 @@ class LegoLayout:
         """Add a brick, area, slot or gripper (``role``) in the blackboard transaction ``tx``."""
         board_type, extra = self.board[role]
         tx.add(object_id, board_type, **extra, **parameters)
+
+
+class Noop(PrimitiveSkill):
+    """A skill whose routines do nothing (each state's work is done at once)."""
+
+    description = SkillDescription("noop", "do nothing")
+
+    def on_starting(self) -> None: ...
+    def on_execute(self) -> None: ...
+    def on_completing(self) -> None: ...
+    def on_resetting(self) -> None: ...

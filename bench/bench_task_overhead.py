@@ -19,25 +19,14 @@ import time
 import types
 from collections.abc import Callable
 
-from _timing import median_of, verdict
+from _timing import Noop, median_of, verdict
 
-from repac_core import PrimitiveSkill, SkillDescription, SkillsManager, hookimpl
+from repac_core import SkillsManager, hookimpl
 from repac_core.app import Application
 from repac_core.task import TaskStatus
 
 STEPS = 1_000
 TARGET_US = 200.0
-
-
-class Noop(PrimitiveSkill):
-    """A skill whose routines do nothing (each state's work is done at once)."""
-
-    description = SkillDescription("noop", "do nothing")
-
-    def on_starting(self) -> None: ...
-    def on_execute(self) -> None: ...
-    def on_completing(self) -> None: ...
-    def on_resetting(self) -> None: ...
 
 
 def plugin() -> types.ModuleType:

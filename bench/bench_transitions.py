@@ -21,10 +21,10 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from _timing import per_unit, verdict
+from _timing import Noop, per_unit, verdict
 from transitions import Machine
 
-from repac_core import PrimitiveSkill, SkillDescription, State
+from repac_core import State
 
 TRANSITIONS_PER_CYCLE = 6
 CYCLE = ("IDLE", "STARTING", "EXECUTE", "COMPLETING", "COMPLETE", "RESETTING")
@@ -38,17 +38,6 @@ TABLE = {
     ("RESETTING", "done"): "IDLE",
 }
 MAX_RATIO_TO_BARE = 30.0
-
-
-class Noop(PrimitiveSkill):
-    """A skill whose routines do nothing (each state's work is done at once)."""
-
-    description = SkillDescription("noop", "do nothing")
-
-    def on_starting(self) -> None: ...
-    def on_execute(self) -> None: ...
-    def on_completing(self) -> None: ...
-    def on_resetting(self) -> None: ...
 
 
 class Counter:
