@@ -79,6 +79,7 @@ class MujocoCell:
         self._gripper_bodies = {m.body(n).id for n in ("gripper", "finger_left", "finger_right")}
         self._geom_body: list[int] = m.geom_bodyid.tolist()
         self._pad_side = {pad: side for side, pad in enumerate(self._pads)}
+        self._elliptic = m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
         # Views of the model's and data's buffers (fixed for their lifetime), fetched once:
         # every attribute access on MjData/MjModel builds a new array object.
         d = self.mjdata
@@ -287,16 +288,25 @@ class MujocoCell:
     def _activate(self, motion: _CellMotion) -> None:
         self._active = motion
 
-    def _cycle(self, command: Callable[[], None]) -> None:
+    def _cycle(self, command: Callable[[], None] | None) -> None:
         """One control cycle: ``command()`` sets the setpoints, then the physics steps.
 
         Setpoints are updated once per cycle (the servos themselves act at every
         physics step); motions command the mid-cycle value of their trajectory.
         """
-        command()
+        if command is not None:
+            command()
         self._step_physics(self.substeps)
         if self.on_cycle is not None:
             self.on_cycle()
+
+    def _cycle_arm(self, q: np.ndarray, qdot: np.ndarray) -> None:
+        """A control cycle commanding the arm ``q``, ``qdot``: arrays nobody writes (kept, not copied)."""
+        self._q_ref = q
+        ctrl = self._ctrl
+        ctrl[self._act_pos] = q
+        ctrl[self._act_vel] = qdot
+        self._cycle(None)
 
     def _step_physics(self, nstep: int) -> None:
         mujoco.mj_step(self.model, self.mjdata, nstep)
@@ -346,8 +356,7 @@ class MujocoCell:
         # A handful of contacts: plain Python on one list beats a dozen numpy calls on tiny arrays.
         contact = d.contact
         geoms = contact.geom.tolist()  # (ncon, 2), read at once rather than contact by contact
-        elliptic = m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
-        geom_body, skip, side_of = self._geom_body, self._gripper_bodies, self._pad_side
+        elliptic, geom_body, skip, side_of = self._elliptic, self._geom_body, self._gripper_bodies, self._pad_side
         hits: tuple[list[tuple[int, int]], list[tuple[int, int]]] = ([], [])  # per pad: (contact, other geom)
         for i, (g0, g1) in enumerate(geoms):
             if g0 in side_of:

@@ -8,6 +8,7 @@ position and a closed gripper keeps squeezing whenever time does advance.
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -62,6 +63,7 @@ class ArmMotion(_CellMotion):
         self._profile: Trapezoid | Brake | None = None
         self._clock = 0.0
         self._settle_time = 0.0
+        self._table: _Setpoints | None = None
 
     @property
     def target(self) -> np.ndarray:
@@ -77,13 +79,17 @@ class ArmMotion(_CellMotion):
         if self._done:
             return True
         self._check_active()
-        if not isinstance(self._profile, Trapezoid):
-            self._profile = Trapezoid(self._s, self.sdot_max, self.sddot_max)
-            self._clock = 0.0
-        if self._s < 1.0:
-            self._follow()
+        table = self._table
+        if table is None:
+            self._profile = profile = Trapezoid(self._s, self.sdot_max, self.sddot_max)
+            self._table = table = _Setpoints(profile, self.path, self._cell.control_period)
+        if self._s < 1.0:  # one cycle along the tabulated profile
+            k = table.next
+            table.next = k + 1
+            self._s, self._sdot = table.s[k], table.sdot[k]
+            self._cell._cycle_arm(table.q[k], table.qdot[k])
         else:
-            self._cell._cycle(lambda: self._cell._command_arm(self.path.q1, None))
+            self._cell._cycle_arm(self.path.q1, table.rest)
             self._settle_time += self._cell.control_period
         if self._s >= 1.0 and self._settled():
             self._done = True
@@ -97,6 +103,7 @@ class ArmMotion(_CellMotion):
         if isinstance(self._profile, Trapezoid) and self._sdot > 0.0:
             self._profile = Brake(self._s, self._sdot, self.sddot_max)
             self._clock = 0.0
+            self._table = None  # the next step plans a fresh profile from where the brake ends
         if self._sdot > 0.0:
             self._follow()
         else:
@@ -107,9 +114,10 @@ class ArmMotion(_CellMotion):
         # The servos stopped the arm on the last setpoint: resume from rest there.
         self._sdot = 0.0
         self._profile = None
+        self._table = None
 
     def _follow(self) -> None:
-        """One cycle along the profile: command the mid-cycle setpoint, advance s to the cycle's end."""
+        """One braking cycle: command the mid-cycle setpoint, advance s to the cycle's end."""
         profile = self._profile
         assert profile is not None
         cell = self._cell
@@ -133,6 +141,35 @@ class ArmMotion(_CellMotion):
         return False
 
 
+class _Setpoints:
+    """A trapezoid's control cycles worked out at once: the setpoint and velocity feed-forward
+    each cycle commands (mid-cycle values, as :meth:`ArmMotion._follow` computes one by one)
+    and s, ds/dt at each cycle's end.
+
+    Tabulating is vectorised numpy at the first step of a profile; each control cycle then
+    only looks its row up, which is most of what the cell's Python costs per cycle.
+    """
+
+    def __init__(self, profile: Trapezoid, path: JointPath | SampledPath, period: float) -> None:
+        cycles = max(1, math.ceil(profile.duration / period)) + 2
+        ends = np.cumsum(np.full(cycles, period))  # the clock as += period advances it
+        times = np.empty(2 * cycles)  # mid-cycle and end of every cycle, ascending
+        times[0] = 0.5 * period
+        times[2::2] = ends[:-1] + 0.5 * period
+        times[1::2] = ends
+        s_all, sdot_all = profile.at_many(times)
+        s_end, sdot_end = s_all[1::2], sdot_all[1::2]
+        sdot_end[ends >= profile.duration] = 0.0
+        count = int(np.argmax(s_end >= 1.0)) + 1 if s_end[-1] >= 1.0 else cycles
+        s_mid, sdot_mid = s_all[0:2 * count:2], sdot_all[0:2 * count:2]
+        q, dq = path.eval_many(s_mid)
+        self.q = list(q)  # one row view per cycle: the cell keeps it as its setpoint, nobody writes it
+        self.qdot = list(dq * sdot_mid[:, None])
+        self.s, self.sdot = s_end[:count].tolist(), sdot_end[:count].tolist()
+        self.rest = np.zeros(q.shape[1])
+        self.next = 0
+
+
 class GripMotion(_CellMotion):
     """Fingers ramping towards a width at a slow, fixed speed, force-limited.
 
@@ -153,6 +190,8 @@ class GripMotion(_CellMotion):
         self._stall_time = 0.0
         self._elapsed = 0.0
         self._timeout = abs(width - start) / self._rate + 1.0
+        self._ramp = self._rate * cell.control_period  # width change of the reference per cycle
+        self._started = False
 
     def step(self) -> bool:
         """Advance one control cycle; True once the grip is complete."""
@@ -161,15 +200,13 @@ class GripMotion(_CellMotion):
         self._check_active()
         self._braking = False
         cell = self._cell
-        cell._set_grip_force(self.force)
-        target, ramp = self.width, self._rate * cell.control_period
-
-        def command() -> None:
-            ref = cell._width_ref
-            cell._command_gripper(ref + min(ramp, max(-ramp, target - ref)))
-            cell._command_arm(None, None)
-
-        cell._cycle(command)
+        if not self._started:  # the force and the arm's setpoint stay as set while this motion is active
+            self._started = True
+            cell._set_grip_force(self.force)
+            cell._command_arm(None, None)  # an arm motion aborted mid-way may have left a feed-forward
+        ref, ramp = cell._width_ref, self._ramp
+        cell._command_gripper(ref + min(ramp, max(-ramp, self.width - ref)))
+        cell._cycle(None)
         self._elapsed += cell.control_period
         self._check_finished()
         return self._done
@@ -190,18 +227,21 @@ class GripMotion(_CellMotion):
         cell = self._cell
         speed = cell._finger_speed()
         self._stall_time = self._stall_time + cell.control_period if speed < 1e-3 else 0.0
-        ramping = cell._width_ref != self.width
-        if ramping and speed >= 5e-3 and self._elapsed <= self._timeout:
-            return  # fingers still travelling: no squeeze, no stall, not there yet (skip the contact scan)
-        state = cell.gripper_state()
-        width = state.width
-        if self._closing and state.holding and state.force >= 0.9 * self.force and speed < 5e-3:
-            # Squeeze at the full force from here on, whatever the object's width.
-            cell._command_gripper(width - 2.0 * self.force / cell.gripper_kp)
+        slow, ramp_done = speed < 5e-3, cell._width_ref == self.width
+        if not ramp_done and not slow and self._elapsed <= self._timeout:
+            return  # fingers still travelling: no squeeze, no stall, not there yet
+        # The contact scan (the costly part) only where its answer decides something.
+        if self._closing and slow:
+            state = cell.gripper_state()
+            if state.holding and state.force >= 0.9 * self.force:
+                # Squeeze at the full force from here on, whatever the object's width.
+                cell._command_gripper(state.width - 2.0 * self.force / cell.gripper_kp)
+                self._finish(None)
+                return
+        width = cell.gripper_width()
+        if abs(width - self.width) < 5e-4 and ramp_done:
             self._finish(None)
-        elif abs(width - self.width) < 5e-4 and cell._width_ref == self.width:
-            self._finish(None)
-        elif self._stall_time > 0.25 and cell._width_ref == self.width and not state.holding:
+        elif self._stall_time > 0.25 and ramp_done and not cell.gripper_state().holding:
             self._finish(f"gripper stalled at {width * 1e3:.1f} mm instead of {self.width * 1e3:.1f} mm")
         elif self._elapsed > self._timeout:
             self._finish(f"gripper did not finish within {self._timeout:.1f} s (width {width * 1e3:.1f} mm)")

@@ -25,6 +25,10 @@ class JointPath:
         """q(s) and dq/ds."""
         return self.q0 + s * self._dq, self._dq
 
+    def eval_many(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """q(s) and dq/ds for an array of ``s`` (one row each)."""
+        return self.q0 + s[:, None] * self._dq, np.broadcast_to(self._dq, (len(s), len(self._dq)))
+
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Per joint max |dq/ds| and max |d2q/ds2| over the path."""
         return np.abs(self._dq), np.zeros_like(self._dq)
@@ -45,20 +49,23 @@ class SampledPath:
         # q(u) = c0 + c1 u + c2 u^2 + c3 u^3 on each segment, u in [0, 1]
         self._c = np.stack([p0, m0, -3 * p0 - 2 * m0 + 3 * p1 - m1, 2 * p0 + m0 - 2 * p1 + m1], axis=1)
         self._h = h
-        self._basis = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0 / h, 0.0, 0.0]])
         self.q0, self.q1 = self.knots[0], self.knots[-1]
         self._bounds = self._sample_bounds()
 
     def eval(self, s: float) -> tuple[np.ndarray, np.ndarray]:
         """q(s) and dq/ds."""
-        x = min(max(s, 0.0), 1.0) * self._n
-        i = min(int(x), self._n - 1)
-        u = x - i
-        out, h = self._basis, self._h  # preallocated: only the u-dependent entries change
-        uu = u * u
-        out[0, 1], out[0, 2], out[0, 3] = u, uu, uu * u
-        out[1, 2], out[1, 3] = 2.0 * u / h, 3.0 * u * u / h
-        q, dq = out @ self._c[i]  # one small matrix product for q and dq/ds
+        q, dq = self.eval_many(np.array([s], dtype=float))
+        return q[0], dq[0]
+
+    def eval_many(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """q(s) and dq/ds for an array of ``s`` (one row each)."""
+        x = np.clip(s, 0.0, 1.0) * self._n
+        i = np.minimum(x.astype(int), self._n - 1)
+        u = (x - i)[:, None]
+        c = self._c[i]  # (len(s), 4, joints)
+        q = c[:, 0] + u * c[:, 1] + u * u * c[:, 2] + u * u * u * c[:, 3]
+        h = self._h
+        dq = (1.0 / h) * c[:, 1] + (2.0 * u / h) * c[:, 2] + (3.0 * u * u / h) * c[:, 3]
         return q, dq
 
     def _sample_bounds(self) -> tuple[np.ndarray, np.ndarray]:
@@ -135,6 +142,29 @@ class Trapezoid:
         if tb < t_acc:
             return self.s0 + s_acc + vpeak * t_flat + vpeak * tb - 0.5 * a * tb * tb, vpeak - a * tb
         return 1.0, 0.0
+
+    def at_many(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`at` for ascending times ``t``: the same branches and arithmetic, phase by phase."""
+        t_acc, t_flat, vpeak = self._shape
+        a, s0 = self.amax, self.s0
+        s_acc = 0.5 * a * t_acc * t_acc
+        tb = t - t_acc - t_flat
+        # Ascending t: each branch of ``at`` covers one contiguous run of the times.
+        rest = int(np.searchsorted(t, 0.0, "right"))
+        accel = max(rest, int(np.searchsorted(t, t_acc)))
+        cruise = max(accel, int(np.searchsorted(t, t_acc + t_flat)))
+        brake = max(cruise, int(np.searchsorted(tb, t_acc)))
+        s, sdot = np.empty_like(t), np.empty_like(t)
+        s[:rest], sdot[:rest] = s0, 0.0
+        x = t[rest:accel]
+        s[rest:accel], sdot[rest:accel] = s0 + 0.5 * a * x * x, a * x
+        x = t[accel:cruise]
+        s[accel:cruise], sdot[accel:cruise] = s0 + s_acc + vpeak * (x - t_acc), vpeak
+        x = tb[cruise:brake]
+        s[cruise:brake] = s0 + s_acc + vpeak * t_flat + vpeak * x - 0.5 * a * x * x
+        sdot[cruise:brake] = vpeak - a * x
+        s[brake:], sdot[brake:] = 1.0, 0.0
+        return s, sdot
 
 
 @dataclass(frozen=True)
