@@ -15,6 +15,9 @@ Checker = Callable[[Any], Any]
 
 
 def _is_number(value: Any) -> bool:
+    kind = type(value)
+    if kind is float or kind is int:  # the usual case, without the ABC check
+        return True
     return isinstance(value, Real) and not isinstance(value, bool)
 
 

@@ -65,29 +65,41 @@ class Kinematics:
         self.upper = np.array([model.jnt_range[i][1] for i in ids])
         self.position_tolerance = position_tolerance
         self.rotation_tolerance = rotation_tolerance
-        self._jacp = np.zeros((3, model.nv))
-        self._jacr = np.zeros((3, model.nv))
-        self._jac = np.zeros((6, len(ids)))
-        self._local = np.empty(3)
-        self._cur_mat = np.empty(9)
+        # Preallocated buffers and views into the private MjData (fixed for its lifetime):
+        # mj_jacSite writes the two halves of ``_jac_all``; ``_jac`` is its arm columns.
+        self._jac_all = np.zeros((6, model.nv))
+        self._jacp, self._jacr = self._jac_all[:3], self._jac_all[3:]
+        self._jac = self._jac_all[:, self._dadr] if isinstance(self._dadr, slice) else None
+        self._qpos = self._data.qpos
+        self._tcp_pos = self._data.site_xpos[self._site]
+        self._tcp_mat = self._data.site_xmat[self._site]
+        self._cur, self._local, self._err = np.empty(4), np.empty(3), np.empty(6)
 
     def within_limits(self, q: Sequence[float], slack: float = 1e-9) -> bool:
         q = np.asarray(q)
         return bool(np.all(q >= self.lower - slack) and np.all(q <= self.upper + slack))
 
     def _set(self, q: np.ndarray) -> None:
-        self._data.qpos[self._qadr] = q
+        self._qpos[self._qadr] = q
         mujoco.mj_kinematics(self._model, self._data)
 
     def position(self, q: Sequence[float]) -> np.ndarray:
         """TCP position for joint vector ``q`` (``fk`` without the orientation)."""
         self._set(np.asarray(q, dtype=float))
-        return self._data.site_xpos[self._site].copy()
+        return self._tcp_pos.copy()
+
+    def positions(self, qs: np.ndarray) -> np.ndarray:
+        """TCP positions for the joint vectors in the rows of ``qs``."""
+        out = np.empty((len(qs), 3))
+        for i, q in enumerate(qs):
+            self._set(q)
+            out[i] = self._tcp_pos
+        return out
 
     def fk(self, q: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
         """TCP position and (w, x, y, z) quaternion for joint vector ``q``."""
         self._set(np.asarray(q, dtype=float))
-        return self._data.site_xpos[self._site].copy(), quat_from_mat(self._data.site_xmat[self._site])
+        return self._tcp_pos.copy(), quat_from_mat(self._tcp_mat)
 
     def jacobian(self, q: Sequence[float]) -> np.ndarray:
         """6 x 6 TCP Jacobian (linear rows, then angular rows) at ``q``."""
@@ -101,10 +113,7 @@ class Kinematics:
         """
         mujoco.mj_comPos(self._model, self._data)
         mujoco.mj_jacSite(self._model, self._data, self._jacp, self._jacr, self._site)
-        jac = self._jac
-        jac[:3] = self._jacp[:, self._dadr]
-        jac[3:] = self._jacr[:, self._dadr]
-        return jac
+        return self._jac if self._jac is not None else self._jac_all[:, self._dadr]
 
     def solve(
         self,
@@ -116,35 +125,34 @@ class Kinematics:
         max_step: float = 0.3,
     ) -> IKResult:
         """Damped least squares from ``seed``, clamped to the joint limits each step."""
-        # The same iteration as ever, with less numpy overhead per step: preallocated
-        # buffers, slices instead of fancy indexing, math.sqrt instead of linalg.norm
-        # (which computes sqrt(x . x) too), minimum/maximum instead of np.clip.
+        # Lean on purpose (it is the planner's inner loop): buffers and views fetched once,
+        # slices instead of fancy indexing, math.sqrt instead of linalg.norm, the damping
+        # added to the diagonal in place, MuJoCo's quaternion helpers for the rotation error.
         lower, upper = self.lower, self.upper
         q = np.minimum(np.maximum(np.asarray(seed, dtype=float), lower), upper)
         position = np.asarray(position, dtype=float)
         quat = np.asarray(quat, dtype=float)
-        eye = np.eye(6)
         ptol, rtol = self.position_tolerance, self.rotation_tolerance
-        data, site = self._data, self._site
-        local, cur_mat, cur = self._local, self._cur_mat, np.empty(4)
-        err = np.empty(6)
+        tcp_pos, tcp_mat, cur, local, err = self._tcp_pos, self._tcp_mat, self._cur, self._local, self._err
+        diagonal = slice(None, None, 7)  # of a flattened 6 x 6 matrix
         perr = rerr = math.inf
         for it in range(max_iterations):
             self._set(q)
-            ep = position - data.site_xpos[site]
-            mujoco.mju_mat2Quat(cur, data.site_xmat[site])
-            # rotation_error(quat, cur): world-frame rotation vector from cur to quat
+            ep = position - tcp_pos
+            # rotation_error(quat, cur): world-frame rotation vector from the current orientation to quat
+            mujoco.mju_mat2Quat(cur, tcp_mat)
             mujoco.mju_subQuat(local, quat, cur)
-            mujoco.mju_quat2Mat(cur_mat, cur)
-            er = cur_mat.reshape(3, 3) @ local
+            er = err[3:]
+            mujoco.mju_rotVecQuat(er, local, cur)
             perr, rerr = math.sqrt(float(ep.dot(ep))), math.sqrt(float(er.dot(er)))
             if perr < ptol and rerr < rtol:
                 return IKResult(q, True, perr, rerr, it)
             jac = self._jacobian_here()  # the kinematics were just computed at q
-            err[:3], err[3:] = ep, er
+            err[:3] = ep
             # Damping grows with the error: big steps far away, Gauss-Newton close.
-            lam2 = damping**2 * (1.0 + 100.0 * float(err @ err))
-            dq = jac.T @ _solve(jac @ jac.T + lam2 * eye, err)
+            system = jac @ jac.T
+            system.ravel()[diagonal] += damping**2 * (1.0 + 100.0 * float(err @ err))
+            dq = jac.T @ _solve(system, err)
             biggest = float(np.abs(dq).max())
             if biggest > max_step:
                 dq *= max_step / biggest

@@ -55,7 +55,7 @@ class Planner:
         return (path, *scaling_limits(path, self.speed_limits, self.accel_limits, cap))
 
     def linear(self, q0: np.ndarray, pose: Pose, speed: float) -> Plan:
-        """Straight TCP line sampled every 2 mm / 1 deg, each sample solved by IK."""
+        """Straight TCP line sampled every 10 mm / 5 deg, each sample solved by IK."""
         self.check_tcp_speed(speed)
         position, quat = self.check_pose(pose)
         p0, r0 = self.kinematics.fk(q0)
@@ -140,6 +140,5 @@ class Planner:
     def _tcp_path_length_rate(self, path: JointPath) -> float:
         """Largest |dp/ds| of the TCP along a joint-space line (sampled)."""
         qs = path.q0 + np.linspace(0.0, 1.0, 33)[:, None] * (path.q1 - path.q0)  # path.eval(s)[0], all s at once
-        points = [self.kinematics.position(q) for q in qs]
-        steps = np.linalg.norm(np.diff(np.array(points), axis=0), axis=1)
+        steps = np.linalg.norm(np.diff(self.kinematics.positions(qs), axis=0), axis=1)
         return float(np.max(steps) * 32 * 1.05)

@@ -34,6 +34,13 @@ class JointPath:
         return np.abs(self._dq), np.zeros_like(self._dq)
 
 
+_U = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
+_DERIVATIVES = np.vstack([
+    np.column_stack([np.ones(5), 2 * _U, 3 * _U * _U]),  # dq/du = c1 + 2 c2 u + 3 c3 u^2
+    np.column_stack([np.zeros(5), np.full(5, 2.0), 6 * _U]),  # d2q/du2 = 2 c2 + 6 c3 u
+])
+
+
 class SampledPath:
     """Cubic Hermite spline (C1) through joint vectors at evenly spaced s."""
 
@@ -44,7 +51,12 @@ class SampledPath:
             raise ValueError("a sampled path needs at least two knots")
         self._n = n - 1
         h = 1.0 / self._n
-        m = np.gradient(self.knots, h, axis=0) * h  # tangents per segment length
+        # Tangents per segment length: central differences inside, one-sided at the ends
+        # (np.gradient's, without its generality, which costs more than the rest of the path).
+        k = self.knots
+        m = np.empty_like(k)
+        m[1:-1] = 0.5 * (k[2:] - k[:-2])
+        m[0], m[-1] = k[1] - k[0], k[-1] - k[-2]
         p0, p1, m0, m1 = self.knots[:-1], self.knots[1:], m[:-1], m[1:]
         # q(u) = c0 + c1 u + c2 u^2 + c3 u^3 on each segment, u in [0, 1]
         self._c = np.stack([p0, m0, -3 * p0 - 2 * m0 + 3 * p1 - m1, 2 * p0 + m0 - 2 * p1 + m1], axis=1)
@@ -69,11 +81,11 @@ class SampledPath:
         return q, dq
 
     def _sample_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        u = np.array([0.0, 0.25, 0.5, 0.75, 1.0])[None, :, None]
-        c1, c2, c3 = (self._c[:, k][:, None, :] for k in (1, 2, 3))
-        dq = (c1 + u * (2 * c2 + 3 * u * c3)) / self._h
-        ddq = (2 * c2 + 6 * u * c3) / (self._h * self._h)
-        return np.max(np.abs(dq), axis=(0, 1)), np.max(np.abs(ddq), axis=(0, 1))
+        # dq/du and d2q/du2 at u = 0, 1/4, ..., 1 of every segment: one product with the
+        # polynomial's derivative basis (rows: samples, columns: c1, c2, c3).
+        d = _DERIVATIVES @ self._c[:, 1:]  # (segments, 10, joints)
+        h = self._h
+        return np.abs(d[:, :5]).max(axis=(0, 1)) / h, np.abs(d[:, 5:]).max(axis=(0, 1)) / (h * h)
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         return self._bounds
