@@ -106,6 +106,17 @@ class Kinematics:
         self._set(np.asarray(q, dtype=float))
         return self._jacobian_here().copy()
 
+    def joint_rates(self, q: np.ndarray, twist: np.ndarray, damping: float = 1e-6) -> np.ndarray:
+        """Joint velocity giving the TCP ``twist`` (linear, then angular; world frame) at ``q``.
+
+        Damped least squares, so that it stays finite at a singularity.
+        """
+        self._set(q)
+        jac = self._jacobian_here()
+        system = jac @ jac.T
+        system.ravel()[::7] += damping * damping
+        return jac.T @ _solve(system, twist)
+
     def _jacobian_here(self) -> np.ndarray:
         """The Jacobian at the joint vector last set (kinematics already computed).
 

@@ -15,18 +15,36 @@ from repac_core.robot import RobotInfo
 
 from .errors import RobotError
 from .kinematics import Kinematics
-from .poses import Pose, angle_between, slerp, split
+from .poses import Pose, angle_between, rotation_error, slerp, split
 from .trajectory import JointPath, SampledPath, scaling_limits
 
-# IK samples of a straight-line motion: every 10 mm / 5 deg. Between samples the
-# joint-space spline leaves the line by micrometres (test_linear_motion_is_straight);
-# denser sampling costs planning time (the demo's main Python cost) and buys nothing.
-_LINEAR_STEP = 0.010  # m
-_LINEAR_ANGLE_STEP = math.radians(5.0)
-_MAX_KNOT_JUMP = 0.4  # rad between neighbouring samples: more means a singularity or flip
+# Straight-line motions: knots solved by IK every 50 mm / 15 deg at most, joined by a
+# cubic Hermite spline whose tangents are the line's own joint rates (from the Jacobian),
+# so between knots the TCP leaves the line by well under a micrometre; segment midpoints
+# are checked against the line and the knots doubled where they are not within tolerance
+# (near a singularity).
+_LINEAR_STEP = 0.05  # m
+_LINEAR_ANGLE_STEP = math.radians(15.0)
+_LINE_TOLERANCE = 5e-6  # m, at segment midpoints
+_LINE_ANGLE_TOLERANCE = 1e-4  # rad, at segment midpoints
+_MAX_SEGMENTS = 512
+_MAX_KNOT_JUMP = 0.4  # rad between neighbouring knots: more means a singularity or flip
 
 Plan = tuple[JointPath | SampledPath, float, float]
 """A path q(s) and the largest ds/dt and d2s/dt2 it may be run at."""
+
+
+class _Line:
+    """A straight TCP motion: position linear in t, orientation slerp, t in [0, 1]."""
+
+    def __init__(self, p0: np.ndarray, r0: np.ndarray, p1: np.ndarray, r1: np.ndarray) -> None:
+        self.p0, self.r0, self.p1, self.r1 = p0, r0, p1, r1
+        #: d(pose)/dt, constant along the line: linear velocity, world angular velocity.
+        self.twist = np.concatenate([p1 - p0, rotation_error(r1, r0)])
+        self.turns = bool(np.any(self.twist[3:]))
+
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        return self.p0 + t * (self.p1 - self.p0), slerp(self.r0, self.r1, t) if self.turns else self.r0
 
 
 class Planner:
@@ -55,29 +73,49 @@ class Planner:
         return (path, *scaling_limits(path, self.speed_limits, self.accel_limits, cap))
 
     def linear(self, q0: np.ndarray, pose: Pose, speed: float) -> Plan:
-        """Straight TCP line sampled every 10 mm / 5 deg, each sample solved by IK."""
+        """Straight TCP line (position linear, orientation slerp), within 5 um of the line."""
         self.check_tcp_speed(speed)
         position, quat = self.check_pose(pose)
         p0, r0 = self.kinematics.fk(q0)
         length = float(np.linalg.norm(position - p0))
-        angle = angle_between(r0, quat)
-        n = max(2, math.ceil(length / _LINEAR_STEP), math.ceil(angle / _LINEAR_ANGLE_STEP)) + 1
+        segments = max(1, math.ceil(length / _LINEAR_STEP), math.ceil(angle_between(r0, quat) / _LINEAR_ANGLE_STEP))
+        line = _Line(p0, r0, position, quat)
+        while True:
+            knots = self._line_knots(q0, line, segments)
+            path = SampledPath(knots, np.array([self.kinematics.joint_rates(q, line.twist) for q in knots]))
+            if segments >= _MAX_SEGMENTS or self._follows(path, line, segments):
+                break
+            segments *= 2
+        cap = speed / length if length > 1e-9 else math.inf
+        return (path, *scaling_limits(path, self.speed_limits, self.accel_limits, cap))
+
+    def _line_knots(self, q0: np.ndarray, line: _Line, segments: int) -> np.ndarray:
         knots = [q0.copy()]
-        for i in range(1, n):
-            t = i / (n - 1)
+        for i in range(1, segments + 1):
+            t = i / segments
             # Predictor-corrector: seed with the extrapolated joint vector so the
             # damped solve barely touches directions that are weak near a singularity.
             seed = 2 * knots[-1] - knots[-2] if len(knots) > 1 else knots[-1]
-            result = self.kinematics.solve(p0 + t * (position - p0), slerp(r0, quat, t), seed)
+            result = self.kinematics.solve(*line.at(t), seed)
             if not result.converged:
-                raise RobotError(self._unreachable_message(position, result, f"at {t:.0%} of the line"))
+                raise RobotError(self._unreachable_message(line.p1, result, f"at {t:.0%} of the line"))
             if np.abs(result.q - knots[-1]).max() > _MAX_KNOT_JUMP:
-                raise RobotError(f"the straight line to {tuple(np.round(position, 4))} passes a singularity "
+                raise RobotError(f"the straight line to {tuple(np.round(line.p1, 4))} passes a singularity "
                                  f"or needs a configuration change at {t:.0%}")
             knots.append(result.q)
-        path = SampledPath(np.array(knots))
-        cap = speed / length if length > 1e-9 else math.inf
-        return (path, *scaling_limits(path, self.speed_limits, self.accel_limits, cap))
+        return np.array(knots)
+
+    def _follows(self, path: SampledPath, line: _Line, segments: int) -> bool:
+        """Whether the TCP is on the line at every segment's midpoint, within the tolerances."""
+        middles = (np.arange(segments) + 0.5) / segments
+        cos_half = math.cos(0.5 * _LINE_ANGLE_TOLERANCE)
+        for s, q in zip(middles.tolist(), path.eval_many(middles)[0], strict=True):
+            position, quat = self.kinematics.fk(q)
+            want_position, want_quat = line.at(s)
+            miss = position - want_position
+            if float(miss @ miss) > _LINE_TOLERANCE**2 or abs(float(quat @ want_quat)) < cos_half:
+                return False
+        return True
 
     def solve(self, pose: Pose, seed: np.ndarray) -> np.ndarray:
         """IK nearest to ``seed``: try the seed first, then a few standard postures."""

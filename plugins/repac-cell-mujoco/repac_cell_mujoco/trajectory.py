@@ -42,21 +42,26 @@ _DERIVATIVES = np.vstack([
 
 
 class SampledPath:
-    """Cubic Hermite spline (C1) through joint vectors at evenly spaced s."""
+    """Cubic Hermite spline (C1) through joint vectors at evenly spaced s.
 
-    def __init__(self, knots: np.ndarray) -> None:
+    ``tangents`` are dq/ds at the knots when known (a straight line's, from the
+    Jacobian); without them central differences of the knots stand in.
+    """
+
+    def __init__(self, knots: np.ndarray, tangents: np.ndarray | None = None) -> None:
         self.knots = np.asarray(knots, float)
         n = len(self.knots)
         if n < 2:
             raise ValueError("a sampled path needs at least two knots")
         self._n = n - 1
         h = 1.0 / self._n
-        # Tangents per segment length: central differences inside, one-sided at the ends
-        # (np.gradient's, without its generality, which costs more than the rest of the path).
         k = self.knots
-        m = np.empty_like(k)
-        m[1:-1] = 0.5 * (k[2:] - k[:-2])
-        m[0], m[-1] = k[1] - k[0], k[-1] - k[-2]
+        if tangents is not None:
+            m = np.asarray(tangents, float) * h  # tangents per segment length
+        else:  # central differences inside, one-sided at the ends (np.gradient's, for less)
+            m = np.empty_like(k)
+            m[1:-1] = 0.5 * (k[2:] - k[:-2])
+            m[0], m[-1] = k[1] - k[0], k[-1] - k[-2]
         p0, p1, m0, m1 = self.knots[:-1], self.knots[1:], m[:-1], m[1:]
         # q(u) = c0 + c1 u + c2 u^2 + c3 u^3 on each segment, u in [0, 1]
         self._c = np.stack([p0, m0, -3 * p0 - 2 * m0 + 3 * p1 - m1, 2 * p0 + m0 - 2 * p1 + m1], axis=1)
@@ -71,14 +76,17 @@ class SampledPath:
 
     def eval_many(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """q(s) and dq/ds for an array of ``s`` (one row each)."""
-        x = np.clip(s, 0.0, 1.0) * self._n
-        i = np.minimum(x.astype(int), self._n - 1)
-        u = (x - i)[:, None]
-        c = self._c[i]  # (len(s), 4, joints)
-        q = c[:, 0] + u * c[:, 1] + u * u * c[:, 2] + u * u * u * c[:, 3]
-        h = self._h
-        dq = (1.0 / h) * c[:, 1] + (2.0 * u / h) * c[:, 2] + (3.0 * u * u / h) * c[:, 3]
-        return q, dq
+        x = np.minimum(np.maximum(s, 0.0), 1.0) * self._n
+        i = np.minimum(x.astype(np.intp), self._n - 1)
+        u, h = x - i, self._h
+        # One batched product of each s's basis rows [1 u u^2 u^3] and [0 1 2u 3u^2]/h with
+        # its segment's coefficients: fewer, larger numpy operations than term by term.
+        basis = np.empty((len(u), 2, 4))
+        uu = u * u
+        basis[:, 0, 0], basis[:, 0, 1], basis[:, 0, 2], basis[:, 0, 3] = 1.0, u, uu, uu * u
+        basis[:, 1, 0], basis[:, 1, 1], basis[:, 1, 2], basis[:, 1, 3] = 0.0, 1.0 / h, 2.0 * u / h, 3.0 * uu / h
+        out = np.matmul(basis, self._c[i])
+        return out[:, 0], out[:, 1]
 
     def _sample_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         # dq/du and d2q/du2 at u = 0, 1/4, ..., 1 of every segment: one product with the

@@ -11,6 +11,7 @@ from repac_core.robot import Motion, Robot
 from repac_cell_mujoco import MujocoCell, RobotError
 from repac_cell_mujoco.grasp import above
 from repac_cell_mujoco.plugin import repac_register_robots
+from repac_cell_mujoco.poses import angle_between, make_pose, quat_mul, slerp, split, yaw_quat
 from repac_cell_mujoco.routines import pick, place, placement_error, run_ok
 
 
@@ -109,6 +110,20 @@ def test_linear_motion_is_straight(cell: MujocoCell) -> None:
     speed = np.max(np.linalg.norm(np.diff(positions, axis=0), axis=1)) / cell.control_period
     assert speed <= 0.5 * 1.05
     assert np.allclose(cell.tcp_pose()[:3], goal[:3], atol=2e-5)
+
+
+@pytest.mark.parametrize("offset, turn_deg", [((0.0, 0.0, -0.05), 0.0), ((0.1, -0.15, -0.2), 0.0),
+                                              ((0.05, -0.05, -0.1), 40.0), ((0.0, 0.0, 0.0), 90.0)])
+def test_planned_line_stays_on_the_line(cell: MujocoCell, offset, turn_deg: float) -> None:
+    """Geometry of the plan itself: position linear and orientation slerp at every s, to micrometres."""
+    p0, r0 = split(cell.tcp_pose())
+    r1 = quat_mul(r0, yaw_quat(math.radians(turn_deg)))
+    p1 = p0 + np.array(offset)
+    path, _, _ = cell.planner.linear(cell._q_ref, make_pose(p1, r1), 0.2)
+    for s, q in zip(np.linspace(0.0, 1.0, 401), path.eval_many(np.linspace(0.0, 1.0, 401))[0], strict=True):
+        position, quat = cell.kinematics.fk(q)
+        assert np.linalg.norm(position - (p0 + s * (p1 - p0))) < 5e-6
+        assert angle_between(quat, slerp(r0, r1, float(s))) < 1e-4
 
 
 @pytest.mark.parametrize("brick, product, index", [("brick2", "tower", 1), ("brick1", "tower", 0)])
