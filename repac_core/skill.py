@@ -38,6 +38,8 @@ _ROUTINES = {
     State.CLEARING: "on_clearing",
 }
 
+_EXECUTE = State.EXECUTE
+
 
 class Skill:
     """Base of every skill. Subclass :class:`PrimitiveSkill` or :class:`CompositeSkill`."""
@@ -141,6 +143,17 @@ class Skill:
         """Run one control cycle of the current acting state; returns the new state."""
         with self._drive:
             state = self._state
+            if state is _EXECUTE:  # the control loop's case: one cycle of the work, nothing else
+                try:
+                    done = self.on_execute()
+                except Exception as error:  # a routine failed: the table says abort
+                    self._fail(state, error)
+                    return self._state
+                if done is not False:
+                    with self._lock:
+                        if self._state is state:
+                            self._move(ROUTINE_DONE[state])
+                return self._state
             name = _ROUTINES.get(state)
             if name is None:
                 return state

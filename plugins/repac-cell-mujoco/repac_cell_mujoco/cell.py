@@ -306,7 +306,9 @@ class MujocoCell:
         ctrl = self._ctrl
         ctrl[self._act_pos] = q
         ctrl[self._act_vel] = qdot
-        self._cycle(None)
+        self._step_physics(self.substeps)  # the rest of ``_cycle``, inline: this is the hot path
+        if self.on_cycle is not None:
+            self.on_cycle()
 
     def _step_physics(self, nstep: int) -> None:
         mujoco.mj_step(self.model, self.mjdata, nstep)

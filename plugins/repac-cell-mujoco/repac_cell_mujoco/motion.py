@@ -78,7 +78,8 @@ class ArmMotion(_CellMotion):
         """Advance one control cycle towards the target; True once settled there."""
         if self._done:
             return True
-        self._check_active()
+        if self._cell._active is not self:
+            self._check_active()  # raises
         table = self._table
         if table is None:
             self._profile = profile = Trapezoid(self._s, self.sdot_max, self.sddot_max)

@@ -44,8 +44,8 @@ class RecordingCell(cell_mod.MujocoCell):
         self.joints: list[np.ndarray] = []
         super().__init__(config)
 
-    def _cycle(self, substep) -> None:
-        super()._cycle(substep)
+    def _step_physics(self, nstep: int) -> None:  # once per control cycle
+        super()._step_physics(nstep)
         self.setpoints.append(self._q_ref.copy())
         self.joints.append(self._arm_q())
 
