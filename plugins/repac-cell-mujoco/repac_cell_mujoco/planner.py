@@ -81,37 +81,41 @@ class Planner:
         segments = max(1, math.ceil(length / _LINEAR_STEP), math.ceil(angle_between(r0, quat) / _LINEAR_ANGLE_STEP))
         line = _Line(p0, r0, position, quat)
         while True:
-            knots = self._line_knots(q0, line, segments)
-            path = SampledPath(knots, np.array([self.kinematics.joint_rates(q, line.twist) for q in knots]))
-            if segments >= _MAX_SEGMENTS or self._follows(path, line, segments):
+            knots, rates = self._line_knots(q0, line, segments)
+            if segments >= _MAX_SEGMENTS or self._follows(knots, rates, line):
                 break
             segments *= 2
+        path = SampledPath(knots, rates)
         cap = speed / length if length > 1e-9 else math.inf
         return (path, *scaling_limits(path, self.speed_limits, self.accel_limits, cap))
 
-    def _line_knots(self, q0: np.ndarray, line: _Line, segments: int) -> np.ndarray:
-        knots = [q0.copy()]
+    def _line_knots(self, q0: np.ndarray, line: _Line, segments: int) -> tuple[np.ndarray, np.ndarray]:
+        """Joint vectors at t = i / segments along the line, and their rates dq/dt."""
+        rates_at = self.kinematics.joint_rates
+        knots, rates = [q0.copy()], [rates_at(q0, line.twist)]
         for i in range(1, segments + 1):
             t = i / segments
-            # Predictor-corrector: seed with the extrapolated joint vector so the
-            # damped solve barely touches directions that are weak near a singularity.
-            seed = 2 * knots[-1] - knots[-2] if len(knots) > 1 else knots[-1]
-            result = self.kinematics.solve(*line.at(t), seed)
+            # Predictor-corrector: seed with the previous knot moved on by its joint rates,
+            # so the damped solve barely touches directions that are weak near a singularity.
+            result = self.kinematics.solve(*line.at(t), knots[-1] + rates[-1] / segments)
             if not result.converged:
                 raise RobotError(self._unreachable_message(line.p1, result, f"at {t:.0%} of the line"))
             if np.abs(result.q - knots[-1]).max() > _MAX_KNOT_JUMP:
                 raise RobotError(f"the straight line to {tuple(np.round(line.p1, 4))} passes a singularity "
                                  f"or needs a configuration change at {t:.0%}")
             knots.append(result.q)
-        return np.array(knots)
+            rates.append(rates_at(result.q, line.twist))
+        return np.array(knots), np.array(rates)
 
-    def _follows(self, path: SampledPath, line: _Line, segments: int) -> bool:
-        """Whether the TCP is on the line at every segment's midpoint, within the tolerances."""
-        middles = (np.arange(segments) + 0.5) / segments
+    def _follows(self, knots: np.ndarray, rates: np.ndarray, line: _Line) -> bool:
+        """Whether the spline's TCP is on the line at every segment's midpoint, within the tolerances."""
+        segments = len(knots) - 1
+        # The cubic Hermite segment at u = 1/2: mean of the ends plus (m0 - m1) / 8.
+        middles = 0.5 * (knots[:-1] + knots[1:]) + (rates[:-1] - rates[1:]) * (0.125 / segments)
         cos_half = math.cos(0.5 * _LINE_ANGLE_TOLERANCE)
-        for s, q in zip(middles.tolist(), path.eval_many(middles)[0], strict=True):
+        for i, q in enumerate(middles):
             position, quat = self.kinematics.fk(q)
-            want_position, want_quat = line.at(s)
+            want_position, want_quat = line.at((i + 0.5) / segments)
             miss = position - want_position
             if float(miss @ miss) > _LINE_TOLERANCE**2 or abs(float(quat @ want_quat)) < cos_half:
                 return False
