@@ -110,14 +110,16 @@ def scaling_limits(
     Joint acceleration is q' s'' + q'' s'^2; when the path is curved (q'' != 0)
     half of each joint's budget goes to each term.
     """
-    d1, d2 = path.bounds()
-    curved = bool(np.any(d2 > 1e-12))
+    # Six joints: plain float arithmetic (the same divisions and roots) beats numpy's overhead.
+    d1, d2 = (b.tolist() for b in path.bounds())
+    speed, accel = speed.tolist(), accel.tolist()
+    curved = any(v > 1e-12 for v in d2)
     share = 0.5 if curved else 1.0
-    with np.errstate(divide="ignore"):
-        sdot = float(np.min(np.where(d1 > 1e-12, speed / d1, math.inf)))
-        sddot = float(np.min(np.where(d1 > 1e-12, share * accel / d1, math.inf)))
-        if curved:
-            sdot = min(sdot, float(np.min(np.where(d2 > 1e-12, np.sqrt(share * accel / d2), math.inf))))
+    sdot = min((v / d for v, d in zip(speed, d1, strict=True) if d > 1e-12), default=math.inf)
+    sddot = min((share * a / d for a, d in zip(accel, d1, strict=True) if d > 1e-12), default=math.inf)
+    if curved:
+        sdot = min(sdot, min((math.sqrt(share * a / d) for a, d in zip(accel, d2, strict=True) if d > 1e-12),
+                             default=math.inf))
     sdot = min(sdot, sdot_cap)
     if not math.isfinite(sdot):  # zero-length path
         sdot = sddot = 1.0
