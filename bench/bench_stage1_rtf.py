@@ -14,8 +14,9 @@ physics steps, raw ``mujoco.mj_step`` in a Python loop:
     baseline of the target: what the framework adds on top of the physics.
   * at rest (for information): the cell left alone, bricks asleep.
 
-overhead = raw RTF / demo RTF. Each figure is the best of 7 interleaved runs (noise on a shared machine
-only ever adds time, as ``timeit`` argues).
+overhead = raw RTF / demo RTF. Each figure is the best of 11 interleaved runs (noise on a shared machine
+only ever adds time, as ``timeit`` argues; its slow spells here last seconds, so fewer runs can miss
+every quiet moment of one side). The median of the 11 paired ratios is printed beside it.
 Target: overhead <= 1.25x.
 
     MUJOCO_GL=egl python bench/bench_stage1_rtf.py
@@ -38,7 +39,7 @@ from repac_core import SkillsManager  # noqa: E402
 from repac_core.app import Application  # noqa: E402
 
 TARGET = 1.25
-REPEAT = 7
+REPEAT = 11
 
 
 class RecordingCell(MujocoCell):
@@ -118,7 +119,10 @@ def main() -> None:
           f"{steps / raw_net / 1e3:.0f}k steps/s")
     print(f"  (for information) raw mj_step at rest  {steps} steps in {rest:.3f} s: RTF {rest_rtf:6.1f}x, "
           f"{steps / rest / 1e3:.0f}k steps/s; at-rest RTF / demo RTF = {rest_rtf / demo_rtf:.2f}x")
-    print(f"  overhead = raw RTF / demo RTF          {overhead:.2f}x  (target <= {TARGET}x)")
+    paired = sorted(w / (r - c) for w, r, c in zip(walls, raws, copies, strict=True))
+    print(f"  overhead = raw RTF / demo RTF          {overhead:.2f}x  (target <= {TARGET}x); "
+          f"median of the {REPEAT} paired ratios {paired[REPEAT // 2]:.2f}x, "
+          f"range {paired[0]:.2f}-{paired[-1]:.2f}x")
     print(verdict(overhead <= TARGET, f"stage-1 demo overhead over raw mj_step {overhead:.2f}x (target <= {TARGET}x)"))
 
 
