@@ -77,7 +77,7 @@ class Kinematics:
 
     def within_limits(self, q: Sequence[float], slack: float = 1e-9) -> bool:
         q = np.asarray(q)
-        return bool(np.all(q >= self.lower - slack) and np.all(q <= self.upper + slack))
+        return bool((q >= self.lower - slack).all() and (q <= self.upper + slack).all())
 
     def _set(self, q: np.ndarray) -> None:
         self._qpos[self._qadr] = q
@@ -136,19 +136,24 @@ class Kinematics:
         max_step: float = 0.3,
     ) -> IKResult:
         """Damped least squares from ``seed``, clamped to the joint limits each step."""
-        # Lean on purpose (it is the planner's inner loop): buffers and views fetched once,
-        # slices instead of fancy indexing, math.sqrt instead of linalg.norm, the damping
-        # added to the diagonal in place, MuJoCo's quaternion helpers for the rotation error.
+        # Lean on purpose (it is the planner's inner loop, run cold between physics steps):
+        # buffers and views fetched once, the kinematics and Jacobian calls inlined, slices
+        # instead of fancy indexing, math.sqrt instead of linalg.norm, the damping added to
+        # the diagonal in place, MuJoCo's quaternion helpers for the rotation error.
         lower, upper = self.lower, self.upper
         q = np.minimum(np.maximum(np.asarray(seed, dtype=float), lower), upper)
         position = np.asarray(position, dtype=float)
         quat = np.asarray(quat, dtype=float)
         ptol, rtol = self.position_tolerance, self.rotation_tolerance
+        model, data, qpos, qadr, site = self._model, self._data, self._qpos, self._qadr, self._site
         tcp_pos, tcp_mat, cur, local, err = self._tcp_pos, self._tcp_mat, self._cur, self._local, self._err
+        jacp, jacr = self._jacp, self._jacr
         diagonal = slice(None, None, 7)  # of a flattened 6 x 6 matrix
+        biggest_of = np.maximum.reduce
         perr = rerr = math.inf
         for it in range(max_iterations):
-            self._set(q)
+            qpos[qadr] = q
+            mujoco.mj_kinematics(model, data)
             ep = position - tcp_pos
             # rotation_error(quat, cur): world-frame rotation vector from the current orientation to quat
             mujoco.mju_mat2Quat(cur, tcp_mat)
@@ -158,13 +163,15 @@ class Kinematics:
             perr, rerr = math.sqrt(float(ep.dot(ep))), math.sqrt(float(er.dot(er)))
             if perr < ptol and rerr < rtol:
                 return IKResult(q, True, perr, rerr, it)
-            jac = self._jacobian_here()  # the kinematics were just computed at q
+            mujoco.mj_comPos(model, data)  # the Jacobian at q (its kinematics were just computed)
+            mujoco.mj_jacSite(model, data, jacp, jacr, site)
+            jac = self._jac if self._jac is not None else self._jac_all[:, self._dadr]
             err[:3] = ep
             # Damping grows with the error: big steps far away, Gauss-Newton close.
             system = jac @ jac.T
             system.ravel()[diagonal] += damping**2 * (1.0 + 100.0 * float(err @ err))
             dq = jac.T @ _solve(system, err)
-            biggest = float(np.abs(dq).max())
+            biggest = float(biggest_of(np.abs(dq)))
             if biggest > max_step:
                 dq *= max_step / biggest
             q = np.minimum(np.maximum(q + dq, lower), upper)

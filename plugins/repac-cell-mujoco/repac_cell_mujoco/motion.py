@@ -153,7 +153,9 @@ class _Setpoints:
 
     def __init__(self, profile: Trapezoid, path: JointPath | SampledPath, period: float) -> None:
         cycles = max(1, math.ceil(profile.duration / period)) + 2
-        ends = np.cumsum(np.full(cycles, period))  # the clock as += period advances it
+        ends = np.empty(cycles)
+        ends.fill(period)
+        ends.cumsum(out=ends)  # the clock as += period advances it
         times = np.empty(2 * cycles)  # mid-cycle and end of every cycle, ascending
         times[0] = 0.5 * period
         times[2::2] = ends[:-1] + 0.5 * period
@@ -161,7 +163,7 @@ class _Setpoints:
         s_all, sdot_all = profile.at_many(times)
         s_end, sdot_end = s_all[1::2], sdot_all[1::2]
         sdot_end[ends >= profile.duration] = 0.0
-        count = int(np.argmax(s_end >= 1.0)) + 1 if s_end[-1] >= 1.0 else cycles
+        count = int((s_end >= 1.0).argmax()) + 1 if s_end[-1] >= 1.0 else cycles
         s_mid, sdot_mid = s_all[0:2 * count:2], sdot_all[0:2 * count:2]
         q, dq = path.eval_many(s_mid)
         self.q = list(q)  # one row view per cycle: the cell keeps it as its setpoint, nobody writes it

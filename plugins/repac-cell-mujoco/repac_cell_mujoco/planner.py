@@ -15,7 +15,7 @@ from repac_core.robot import RobotInfo
 
 from .errors import RobotError
 from .kinematics import Kinematics
-from .poses import Pose, angle_between, rotation_error, slerp, split
+from .poses import Pose, angle_between, norm, rotation_error, slerp, split
 from .trajectory import JointPath, SampledPath, scaling_limits
 
 # Straight-line motions: knots solved by IK every 50 mm / 15 deg at most, joined by a
@@ -28,6 +28,7 @@ _LINEAR_ANGLE_STEP = math.radians(15.0)
 _LINE_TOLERANCE = 5e-6  # m, at segment midpoints
 _LINE_ANGLE_TOLERANCE = 1e-4  # rad, at segment midpoints
 _MAX_SEGMENTS = 512
+_RATE_SAMPLES = np.linspace(0.0, 1.0, 33)  # s at which a joint-space line's TCP speed is sampled
 _MAX_KNOT_JUMP = 0.4  # rad between neighbouring knots: more means a singularity or flip
 
 Plan = tuple[JointPath | SampledPath, float, float]
@@ -40,8 +41,9 @@ class _Line:
     def __init__(self, p0: np.ndarray, r0: np.ndarray, p1: np.ndarray, r1: np.ndarray) -> None:
         self.p0, self.r0, self.p1, self.r1 = p0, r0, p1, r1
         #: d(pose)/dt, constant along the line: linear velocity, world angular velocity.
-        self.twist = np.concatenate([p1 - p0, rotation_error(r1, r0)])
-        self.turns = bool(np.any(self.twist[3:]))
+        self.twist = np.empty(6)
+        self.twist[:3], self.twist[3:] = p1 - p0, rotation_error(r1, r0)
+        self.turns = bool(self.twist[3:].any())
 
     def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         return self.p0 + t * (self.p1 - self.p0), slerp(self.r0, self.r1, t) if self.turns else self.r0
@@ -77,7 +79,7 @@ class Planner:
         self.check_tcp_speed(speed)
         position, quat = self.check_pose(pose)
         p0, r0 = self.kinematics.fk(q0)
-        length = float(np.linalg.norm(position - p0))
+        length = norm(position - p0)
         segments = max(1, math.ceil(length / _LINEAR_STEP), math.ceil(angle_between(r0, quat) / _LINEAR_ANGLE_STEP))
         line = _Line(p0, r0, position, quat)
         while True:
@@ -148,7 +150,7 @@ class Planner:
             q = np.asarray(target, dtype=float)
         except (TypeError, ValueError) as e:
             raise RobotError(f"joint target must be {len(self.info.joint_names)} numbers, got {target!r}") from e
-        if q.shape != (len(self.info.joint_names),) or not np.all(np.isfinite(q)):
+        if q.shape != (len(self.info.joint_names),) or not np.isfinite(q).all():
             raise RobotError(f"joint target must be {len(self.info.joint_names)} finite numbers, got {target!r}")
         if not self.kinematics.within_limits(q):
             bad = [
@@ -181,6 +183,8 @@ class Planner:
 
     def _tcp_path_length_rate(self, path: JointPath) -> float:
         """Largest |dp/ds| of the TCP along a joint-space line (sampled)."""
-        qs = path.q0 + np.linspace(0.0, 1.0, 33)[:, None] * (path.q1 - path.q0)  # path.eval(s)[0], all s at once
-        steps = np.linalg.norm(np.diff(self.kinematics.positions(qs), axis=0), axis=1)
+        qs = path.q0 + _RATE_SAMPLES[:, None] * (path.q1 - path.q0)  # path.eval(s)[0], all s at once
+        points = self.kinematics.positions(qs)
+        chords = points[1:] - points[:-1]
+        steps = np.sqrt((chords * chords).sum(axis=1))
         return float(np.max(steps) * 32 * 1.05)

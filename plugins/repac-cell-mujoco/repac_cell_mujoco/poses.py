@@ -11,22 +11,28 @@ import numpy as np
 Pose = tuple[float, float, float, float, float, float, float]
 
 
+def norm(v: np.ndarray) -> float:
+    """``np.linalg.norm`` of a float vector (the same sqrt(v . v)), without its Python-level dispatch:
+    the planner calls it cold, between physics steps, where that dispatch costs more than the maths."""
+    return math.sqrt(float(v.dot(v)))
+
+
 def make_pose(position: Sequence[float], quat: Sequence[float]) -> Pose:
     """Pose from a position and a (w, x, y, z) quaternion, normalised."""
     q = np.asarray(quat, dtype=float)
-    q = q / np.linalg.norm(q)
+    q = q / norm(q)
     return tuple(float(v) for v in (*position, *q))  # type: ignore[return-value]
 
 
 def split(pose: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
     """Position and normalised quaternion of ``pose`` as arrays."""
     arr = np.asarray(pose, dtype=float)
-    if arr.shape != (7,) or not np.all(np.isfinite(arr)):
+    if arr.shape != (7,) or not np.isfinite(arr).all():
         raise ValueError(f"a pose is 7 finite numbers (x, y, z, qw, qx, qy, qz), got {pose!r}")
-    norm = np.linalg.norm(arr[3:])
-    if norm < 1e-9:
+    length = norm(arr[3:])
+    if length < 1e-9:
         raise ValueError(f"pose quaternion is zero: {pose!r}")
-    return arr[:3].copy(), arr[3:] / norm
+    return arr[:3].copy(), arr[3:] / length
 
 
 def quat_from_mat(mat: np.ndarray) -> np.ndarray:
@@ -66,7 +72,8 @@ def rotation_error(target: Sequence[float], current: Sequence[float]) -> np.ndar
 
 def angle_between(a: Sequence[float], b: Sequence[float]) -> float:
     """Smallest rotation angle (rad) between two orientations."""
-    dot = abs(float(np.dot(np.asarray(a) / np.linalg.norm(a), np.asarray(b) / np.linalg.norm(b))))
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    dot = abs(float(np.dot(a / norm(a), b / norm(b))))
     return 2.0 * math.acos(min(1.0, dot))
 
 
@@ -79,7 +86,7 @@ def slerp(a: np.ndarray, b: np.ndarray, t: float) -> np.ndarray:
     if theta < 1e-9:
         return a.copy()
     q = (math.sin((1 - t) * theta) * a + math.sin(t * theta) * b) / math.sin(theta)
-    return q / np.linalg.norm(q)
+    return q / norm(q)
 
 
 def yaw_of(quat: Sequence[float]) -> float:

@@ -27,7 +27,7 @@ class JointPath:
 
     def eval_many(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """q(s) and dq/ds for an array of ``s`` (one row each)."""
-        return self.q0 + s[:, None] * self._dq, np.broadcast_to(self._dq, (len(s), len(self._dq)))
+        return self.q0 + s[:, None] * self._dq, self._dq[None, :].repeat(len(s), axis=0)
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Per joint max |dq/ds| and max |d2q/ds2| over the path."""
@@ -64,7 +64,8 @@ class SampledPath:
             m[0], m[-1] = k[1] - k[0], k[-1] - k[-2]
         p0, p1, m0, m1 = self.knots[:-1], self.knots[1:], m[:-1], m[1:]
         # q(u) = c0 + c1 u + c2 u^2 + c3 u^3 on each segment, u in [0, 1]
-        self._c = np.stack([p0, m0, -3 * p0 - 2 * m0 + 3 * p1 - m1, 2 * p0 + m0 - 2 * p1 + m1], axis=1)
+        c = self._c = np.empty((self._n, 4, k.shape[1]))
+        c[:, 0], c[:, 1], c[:, 2], c[:, 3] = p0, m0, -3 * p0 - 2 * m0 + 3 * p1 - m1, 2 * p0 + m0 - 2 * p1 + m1
         self._h = h
         self.q0, self.q1 = self.knots[0], self.knots[-1]
         self._bounds = self._sample_bounds()
@@ -172,10 +173,10 @@ class Trapezoid:
         s_acc = 0.5 * a * t_acc * t_acc
         tb = t - t_acc - t_flat
         # Ascending t: each branch of ``at`` covers one contiguous run of the times.
-        rest = int(np.searchsorted(t, 0.0, "right"))
-        accel = max(rest, int(np.searchsorted(t, t_acc)))
-        cruise = max(accel, int(np.searchsorted(t, t_acc + t_flat)))
-        brake = max(cruise, int(np.searchsorted(tb, t_acc)))
+        rest = int(t.searchsorted(0.0, "right"))
+        accel = max(rest, int(t.searchsorted(t_acc)))
+        cruise = max(accel, int(t.searchsorted(t_acc + t_flat)))
+        brake = max(cruise, int(tb.searchsorted(t_acc)))
         s, sdot = np.empty_like(t), np.empty_like(t)
         s[:rest], sdot[:rest] = s0, 0.0
         x = t[rest:accel]
