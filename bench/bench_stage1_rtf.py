@@ -14,9 +14,11 @@ physics steps, raw ``mujoco.mj_step`` in a Python loop:
     baseline of the target: what the framework adds on top of the physics.
   * at rest (for information): the cell left alone, bricks asleep.
 
-overhead = raw RTF / demo RTF. Each figure is the best of 11 interleaved runs (noise on a shared machine
-only ever adds time, as ``timeit`` argues; its slow spells here last seconds, so fewer runs can miss
-every quiet moment of one side). The median of the 11 paired ratios is printed beside it.
+overhead = raw RTF / demo RTF. Each figure is the best of 21 interleaved runs (noise on a shared machine
+only ever adds time, as ``timeit`` argues). Why 21: slow spells of this machine last many seconds; in a
+recorded series of 31 pairs the ratio of minima over any 7 consecutive pairs ranged 0.89-1.24x (5th-95th
+percentile), over 11 pairs 1.09-1.18x, over 21 pairs 1.12-1.14x. The median of the paired ratios and
+their range are printed beside it, to show the noise.
 Target: overhead <= 1.25x.
 
     MUJOCO_GL=egl python bench/bench_stage1_rtf.py
@@ -39,7 +41,7 @@ from repac_core import SkillsManager  # noqa: E402
 from repac_core.app import Application  # noqa: E402
 
 TARGET = 1.25
-REPEAT = 11
+REPEAT = 21
 
 
 class RecordingCell(MujocoCell):
