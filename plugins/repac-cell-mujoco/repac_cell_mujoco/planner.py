@@ -35,6 +35,11 @@ Plan = tuple[JointPath | SampledPath, float, float]
 """A path q(s) and the largest ds/dt and d2s/dt2 it may be run at."""
 
 
+def _rounded(position: np.ndarray) -> tuple[float, ...]:
+    """A position for a message: plain floats to 0.1 mm (numpy scalars print as np.float64(...))."""
+    return tuple(round(float(v), 4) for v in position)
+
+
 class _Line:
     """A straight TCP motion: position linear in t, orientation slerp, t in [0, 1]."""
 
@@ -103,7 +108,7 @@ class Planner:
             if not result.converged:
                 raise RobotError(self._unreachable_message(line.p1, result, f"at {t:.0%} of the line"))
             if np.abs(result.q - knots[-1]).max() > _MAX_KNOT_JUMP:
-                raise RobotError(f"the straight line to {tuple(np.round(line.p1, 4))} passes a singularity "
+                raise RobotError(f"the straight line to {_rounded(line.p1)} passes a singularity "
                                  f"or needs a configuration change at {t:.0%}")
             knots.append(result.q)
             rates.append(rates_at(result.q, line.twist))
@@ -179,7 +184,7 @@ class Planner:
             f"no solution within the joint limits (residual {result.position_error * 1e3:.2f} mm, " \
             f"{math.degrees(result.rotation_error):.2f} deg)"
         place = f" {where}" if where else ""
-        return f"pose {tuple(np.round(position, 4))} unreachable{place}: {why}"
+        return f"pose {_rounded(position)} unreachable{place}: {why}"
 
     def _tcp_path_length_rate(self, path: JointPath) -> float:
         """Largest |dp/ds| of the TCP along a joint-space line (sampled)."""

@@ -72,6 +72,11 @@ def test_bad_requests_raise_before_moving(cell: MujocoCell, call) -> None:
     assert cell.joint_positions() == q and cell.time == t
 
 
+def test_unreachable_pose_is_named_in_plain_numbers(cell: MujocoCell) -> None:
+    with pytest.raises(RobotError, match=r"pose \(1\.5, 0\.0, 1\.0\) unreachable at \d+% of the line: 1\.\d+ m from the shoulder"):
+        cell.move_linear((1.5, 0.0, 1.0, 0, 1, 0, 0), 0.2)
+
+
 def test_pose_outside_joint_limits_is_refused(cell: MujocoCell) -> None:
     # Within reach, but the tool would point up from below the shoulder: needs j5
     # beyond +-115 deg or j2 below -90.
