@@ -73,6 +73,14 @@ class MujocoCell:
         self._act_pos = _as_slice([m.actuator(f"{n}_pos").id for n in names])
         self._act_vel = _as_slice([m.actuator(f"{n}_vel").id for n in names])
         self._act_grip = m.actuator(scene.GRIPPER_ACTUATOR).id
+        # Both servo sets as one block of ``ctrl`` (scene.py interleaves them), so that a cycle
+        # of a tabulated motion writes its setpoints with one assignment of a prepared row.
+        pos_ids = [m.actuator(f"{n}_pos").id for n in names]
+        vel_ids = [m.actuator(f"{n}_vel").id for n in names]
+        block = sorted(pos_ids + vel_ids)
+        self._arm_ctrl = _as_slice(block)
+        self._row_pos = _as_slice([block.index(i) for i in pos_ids])
+        self._row_vel = _as_slice([block.index(i) for i in vel_ids])
         self._finger_q = [m.jnt_qposadr[m.joint(n).id] for n in scene.FINGER_JOINTS]
         self._finger_v = [m.jnt_dofadr[m.joint(n).id] for n in scene.FINGER_JOINTS]
         self._pads = [m.geom(n).id for n in scene.PAD_GEOMS]
@@ -300,12 +308,17 @@ class MujocoCell:
         if self.on_cycle is not None:
             self.on_cycle()
 
-    def _cycle_arm(self, q: np.ndarray, qdot: np.ndarray) -> None:
-        """A control cycle commanding the arm ``q``, ``qdot``: arrays nobody writes (kept, not copied)."""
+    def _arm_rows(self, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
+        """Rows of both arm servo setpoints, in the order of ``ctrl``, for the rows of ``q``, ``qdot``."""
+        rows = np.empty((len(q), 2 * q.shape[1]))
+        rows[:, self._row_pos], rows[:, self._row_vel] = q, qdot
+        return rows
+
+    def _cycle_arm(self, q: np.ndarray, row: np.ndarray) -> None:
+        """A control cycle commanding the arm ``q``; ``row`` is ``_arm_rows`` of ``q`` and its
+        velocity feed-forward. Both arrays nobody writes: they are kept, not copied."""
         self._q_ref = q
-        ctrl = self._ctrl
-        ctrl[self._act_pos] = q
-        ctrl[self._act_vel] = qdot
+        self._ctrl[self._arm_ctrl] = row
         self._step_physics(self.substeps)  # the rest of ``_cycle``, inline: this is the hot path
         if self.on_cycle is not None:
             self.on_cycle()

@@ -83,12 +83,12 @@ class ArmMotion(_CellMotion):
         table = self._table
         if table is None:
             self._profile = profile = Trapezoid(self._s, self.sdot_max, self.sddot_max)
-            self._table = table = _Setpoints(profile, self.path, self._cell.control_period)
+            self._table = table = _Setpoints(profile, self.path, self._cell)
         if self._s < 1.0:  # one cycle along the tabulated profile
             k = table.next
             table.next = k + 1
             self._s, self._sdot = table.s[k], table.sdot[k]
-            self._cell._cycle_arm(table.q[k], table.qdot[k])
+            self._cell._cycle_arm(table.q[k], table.rows[k])
         else:
             self._cell._cycle_arm(self.path.q1, table.rest)
             self._settle_time += self._cell.control_period
@@ -151,7 +151,8 @@ class _Setpoints:
     only looks its row up, which is most of what the cell's Python costs per cycle.
     """
 
-    def __init__(self, profile: Trapezoid, path: JointPath | SampledPath, period: float) -> None:
+    def __init__(self, profile: Trapezoid, path: JointPath | SampledPath, cell: MujocoCell) -> None:
+        period = cell.control_period
         cycles = max(1, math.ceil(profile.duration / period)) + 2
         ends = np.empty(cycles)
         ends.fill(period)
@@ -166,10 +167,12 @@ class _Setpoints:
         count = int((s_end >= 1.0).argmax()) + 1 if s_end[-1] >= 1.0 else cycles
         s_mid, sdot_mid = s_all[0:2 * count:2], sdot_all[0:2 * count:2]
         q, dq = path.eval_many(s_mid)
-        self.q = list(q)  # one row view per cycle: the cell keeps it as its setpoint, nobody writes it
-        self.qdot = list(dq * sdot_mid[:, None])
+        # One row view per cycle (the cell keeps them, nobody writes them): the setpoint, and
+        # the ctrl row of setpoint and velocity feed-forward.
+        self.q = list(q)
+        self.rows = list(cell._arm_rows(q, dq * sdot_mid[:, None]))
         self.s, self.sdot = s_end[:count].tolist(), sdot_end[:count].tolist()
-        self.rest = np.zeros(q.shape[1])
+        self.rest = cell._arm_rows(path.q1[None, :], np.zeros((1, q.shape[1])))[0]  # at the target, still
         self.next = 0
 
 
