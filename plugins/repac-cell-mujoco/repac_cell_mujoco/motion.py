@@ -203,15 +203,17 @@ class GripMotion(_CellMotion):
         """Advance one control cycle; True once the grip is complete."""
         if self._done:
             return True
-        self._check_active()
-        self._braking = False
         cell = self._cell
+        if cell._active is not self:
+            self._check_active()  # raises
+        self._braking = False
         if not self._started:  # the force and the arm's setpoint stay as set while this motion is active
             self._started = True
             cell._set_grip_force(self.force)
             cell._command_arm(None, None)  # an arm motion aborted mid-way may have left a feed-forward
         ref, ramp = cell._width_ref, self._ramp
-        cell._command_gripper(ref + min(ramp, max(-ramp, self.width - ref)))
+        if ref != self.width:
+            cell._command_gripper(ref + min(ramp, max(-ramp, self.width - ref)))
         cell._cycle(None)
         self._elapsed += cell.control_period
         self._check_finished()
