@@ -18,7 +18,8 @@ overhead = raw RTF / demo RTF. Each figure is the best of 21 interleaved runs (n
 only ever adds time, as ``timeit`` argues). Why 21: slow spells of this machine last many seconds; in a
 recorded series of 31 pairs the ratio of minima over any 7 consecutive pairs ranged 0.89-1.24x (5th-95th
 percentile), over 11 pairs 1.09-1.18x, over 21 pairs 1.12-1.14x. The median of the paired ratios and
-their range are printed beside it, to show the noise.
+their range are printed beside it, to show the noise. The process is pinned to one CPU (see
+``pin_to_one_cpu``); the main thread only waits while the controller thread runs the demo.
 Target: overhead <= 1.25x.
 
     MUJOCO_GL=egl python bench/bench_stage1_rtf.py
@@ -92,7 +93,19 @@ def at_rest(stage, steps: int) -> float:
     return time.perf_counter() - start
 
 
+def pin_to_one_cpu() -> str:
+    """Run every thread of this process on one CPU (Linux): both sides alike, and the controller
+    thread is not moved between cores mid-run (unpinned, the demo's best of 21 still swung
+    0.71-0.76 s from series to series while the raw side held 0.61 s)."""
+    if not hasattr(os, "sched_setaffinity"):
+        return "not pinned (no sched_setaffinity)"
+    cpu = max(os.sched_getaffinity(0))
+    os.sched_setaffinity(0, {cpu})
+    return f"pinned to CPU {cpu}"
+
+
 def main() -> None:
+    pinned = pin_to_one_cpu()
     manager = SkillsManager()
     manager.load()
     stage = prepare(manager)
@@ -113,7 +126,7 @@ def main() -> None:
     raw_net = raw - copying
     demo_rtf, raw_rtf, rest_rtf = sim / wall, sim / raw_net, sim / rest
     overhead = raw_rtf / demo_rtf
-    print(f"bench_stage1_rtf: stage-1 demo ({', '.join(stage.plans)}), viewing off, best of {REPEAT}")
+    print(f"bench_stage1_rtf: stage-1 demo ({', '.join(stage.plans)}), viewing off, best of {REPEAT}, {pinned}")
     print(f"  demo through skills + task controller  {sim:7.2f} s simulated ({round(sim / step_s)} physics steps) "
           f"in {wall:.3f} s wall: RTF {demo_rtf:6.1f}x")
     print(f"  raw mj_step replaying its commands     {steps} steps in {raw_net:.3f} s "
