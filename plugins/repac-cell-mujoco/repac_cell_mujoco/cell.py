@@ -149,8 +149,8 @@ class MujocoCell:
         return make_pose(pos, quat)
 
     def gripper_width(self) -> float:
-        qpos = self._qpos
-        return float(sum([qpos[j] for j in self._finger_q]))
+        qpos, (left, right) = self._qpos, self._finger_q
+        return float(qpos[left]) + float(qpos[right])
 
     def gripper_state(self) -> GripperState:
         """Width (m), squeezing force (N, the weaker pad's normal force on the held
@@ -352,15 +352,17 @@ class MujocoCell:
         return self._qpos[self._qadr].copy()
 
     def _arm_still(self) -> bool:
-        return bool(np.abs(self._qvel[self._dadr]).max() <= self.settle_speed)
+        return float(_largest(np.abs(self._qvel[self._dadr]))) <= self.settle_speed
 
     def _arm_settled_on_setpoint(self) -> bool:
-        error = np.abs(self._qpos[self._qadr] - self._q_ref).max()
-        return bool(error <= self.settle_tolerance) and self._arm_still()
+        # Called every cycle while a motion settles: ufunc reductions, no helper frames.
+        if float(_largest(np.abs(self._qpos[self._qadr] - self._q_ref))) > self.settle_tolerance:
+            return False
+        return float(_largest(np.abs(self._qvel[self._dadr]))) <= self.settle_speed
 
     def _finger_speed(self) -> float:
-        qvel = self._qvel
-        return float(max([abs(qvel[v]) for v in self._finger_v]))
+        qvel, (left, right) = self._qvel, self._finger_v
+        return max(abs(float(qvel[left])), abs(float(qvel[right])))
 
     def _pad_forces(self) -> dict[int, list[float]]:
         """Per touched body: total normal force from the left and the right pad."""
@@ -401,6 +403,9 @@ class MujocoCell:
         if name not in self.bricks:
             raise KeyError(f"unknown brick {name!r}")
         return int(self.model.jnt_qposadr[self.model.joint(name).id])
+
+_largest = np.maximum.reduce  # ``a.max()`` without the Python frame ndarray.max goes through
+
 
 def _as_slice(indices: Sequence[int]) -> slice | np.ndarray:
     """Evenly spaced indices as a slice (a view: cheaper than fancy indexing every cycle)."""
