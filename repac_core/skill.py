@@ -143,28 +143,20 @@ class Skill:
         """Run one control cycle of the current acting state; returns the new state."""
         with self._drive:
             state = self._state
-            if state is _EXECUTE:  # the control loop's case: one cycle of the work, nothing else
-                try:
-                    done = self.on_execute()
-                except Exception as error:  # a routine failed: the table says abort
-                    self._fail(state, error)
-                    return self._state
-                if done is not False:
-                    with self._lock:
-                        if self._state is state:
-                            self._move(ROUTINE_DONE[state])
-                return self._state
-            name = _ROUTINES.get(state)
-            if name is None:
-                return state
             try:
-                if state is State.STARTING and not self._prepared:
-                    self._prepare()
-                done = getattr(self, name)()
-                if done is not False and state is State.COMPLETING:
-                    self._check_results()
-                    for participant in reversed(self.context.participants):
-                        participant.completing(self)
+                if state is _EXECUTE:  # the control loop's case: one cycle of the work, nothing else
+                    done = self.on_execute()
+                else:
+                    name = _ROUTINES.get(state)
+                    if name is None:
+                        return state
+                    if state is State.STARTING and not self._prepared:
+                        self._prepare()
+                    done = getattr(self, name)()
+                    if done is not False and state is State.COMPLETING:
+                        self._check_results()
+                        for participant in reversed(self.context.participants):
+                            participant.completing(self)
             except Exception as error:  # a routine failed: the table says abort
                 self._fail(state, error)
                 return self._state

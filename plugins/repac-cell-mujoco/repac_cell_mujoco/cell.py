@@ -70,13 +70,12 @@ class MujocoCell:
         names = [j.name for j in self.data.joints]
         self._qadr = _as_slice([m.jnt_qposadr[m.joint(n).id] for n in names])
         self._dadr = _as_slice([m.jnt_dofadr[m.joint(n).id] for n in names])
-        self._act_pos = _as_slice([m.actuator(f"{n}_pos").id for n in names])
-        self._act_vel = _as_slice([m.actuator(f"{n}_vel").id for n in names])
+        pos_ids = [m.actuator(f"{n}_pos").id for n in names]
+        vel_ids = [m.actuator(f"{n}_vel").id for n in names]
+        self._act_pos, self._act_vel = _as_slice(pos_ids), _as_slice(vel_ids)
         self._act_grip = m.actuator(scene.GRIPPER_ACTUATOR).id
         # Both servo sets as one block of ``ctrl`` (scene.py interleaves them), so that a cycle
         # of a tabulated motion writes its setpoints with one assignment of a prepared row.
-        pos_ids = [m.actuator(f"{n}_pos").id for n in names]
-        vel_ids = [m.actuator(f"{n}_vel").id for n in names]
         block = sorted(pos_ids + vel_ids)
         self._arm_ctrl = _as_slice(block)
         self._row_pos = _as_slice([block.index(i) for i in pos_ids])
@@ -297,7 +296,8 @@ class MujocoCell:
         self._active = motion
 
     def _cycle(self, command: Callable[[], None] | None) -> None:
-        """One control cycle: ``command()`` sets the setpoints, then the physics steps.
+        """One control cycle: ``command()`` sets the setpoints (None: they are set already),
+        then the physics steps.
 
         Setpoints are updated once per cycle (the servos themselves act at every
         physics step); motions command the mid-cycle value of their trajectory.
@@ -351,9 +351,6 @@ class MujocoCell:
     def _arm_q(self) -> np.ndarray:
         return self._qpos[self._qadr].copy()
 
-    def _arm_still(self) -> bool:
-        return float(_largest(np.abs(self._qvel[self._dadr]))) <= self.settle_speed
-
     def _arm_settled_on_setpoint(self) -> bool:
         # Called every cycle while a motion settles: ufunc reductions, no helper frames.
         if float(_largest(np.abs(self._qpos[self._qadr] - self._q_ref))) > self.settle_tolerance:
@@ -403,6 +400,7 @@ class MujocoCell:
         if name not in self.bricks:
             raise KeyError(f"unknown brick {name!r}")
         return int(self.model.jnt_qposadr[self.model.joint(name).id])
+
 
 _largest = np.maximum.reduce  # ``a.max()`` without the Python frame ndarray.max goes through
 

@@ -85,8 +85,8 @@ class ArmMotion(_CellMotion):
             self._profile = profile = Trapezoid(self._s, self.sdot_max, self.sddot_max)
             self._table = table = _Setpoints(profile, self.path, self._cell)
         if self._s < 1.0:  # one cycle along the tabulated profile
-            k = table.next
-            table.next = k + 1
+            k = table.cycle
+            table.cycle = k + 1
             self._s, self._sdot = table.s[k], table.sdot[k]
             self._cell._cycle_arm(table.q[k], table.rows[k])
         else:
@@ -169,11 +169,15 @@ class _Setpoints:
         q, dq = path.eval_many(s_mid)
         # One row view per cycle (the cell keeps them, nobody writes them): the setpoint, and
         # the ctrl row of setpoint and velocity feed-forward.
-        self.q = list(q)
-        self.rows = list(cell._arm_rows(q, dq * sdot_mid[:, None]))
-        self.s, self.sdot = s_end[:count].tolist(), sdot_end[:count].tolist()
-        self.rest = cell._arm_rows(path.q1[None, :], np.zeros((1, q.shape[1])))[0]  # at the target, still
-        self.next = 0
+        self.q: list[np.ndarray] = list(q)
+        self.rows: list[np.ndarray] = list(cell._arm_rows(q, dq * sdot_mid[:, None]))
+        #: s and ds/dt at the end of each cycle.
+        self.s: list[float] = s_end[:count].tolist()
+        self.sdot: list[float] = sdot_end[:count].tolist()
+        #: The ctrl row that holds the target once the profile has ended.
+        self.rest: np.ndarray = cell._arm_rows(path.q1[None, :], np.zeros((1, q.shape[1])))[0]
+        #: Index of the next cycle to command.
+        self.cycle = 0
 
 
 class GripMotion(_CellMotion):

@@ -14,20 +14,24 @@ import numpy as np
 from repac_core.robot import RobotInfo
 
 from .errors import RobotError
-from .kinematics import Kinematics
+from .kinematics import IKResult, Kinematics
 from .poses import Pose, angle_between, norm, rotation_error, slerp, split
 from .trajectory import JointPath, SampledPath, scaling_limits
 
-# Straight-line motions: knots solved by IK every 50 mm / 15 deg at most, joined by a
+# Straight-line motions: knots solved by IK every 50 mm / 15 deg at first, joined by a
 # cubic Hermite spline whose tangents are the line's own joint rates (from the Jacobian),
-# so between knots the TCP leaves the line by well under a micrometre; segment midpoints
-# are checked against the line and the knots doubled where they are not within tolerance
-# (near a singularity).
+# so between knots the TCP leaves the line by a few micrometres at most. Every segment's
+# midpoint is checked against the line; where one misses, or a knot cannot be solved from
+# its predicted seed or jumps, the knots are doubled, down to 10 mm / 5 deg (the density
+# the planner always used). There a line that still misses the tolerance (near the wrist
+# singularity, where the exact rates blow up) falls back to central-difference tangents,
+# and a knot that still cannot be solved or jumps refuses the line.
 _LINEAR_STEP = 0.05  # m
 _LINEAR_ANGLE_STEP = math.radians(15.0)
+_FINEST_STEP = 0.010  # m
+_FINEST_ANGLE_STEP = math.radians(5.0)
 _LINE_TOLERANCE = 5e-6  # m, at segment midpoints
 _LINE_ANGLE_TOLERANCE = 1e-4  # rad, at segment midpoints
-_MAX_SEGMENTS = 512
 _RATE_SAMPLES = np.linspace(0.0, 1.0, 33)  # s at which a joint-space line's TCP speed is sampled
 _MAX_KNOT_JUMP = 0.4  # rad between neighbouring knots: more means a singularity or flip
 
@@ -80,39 +84,64 @@ class Planner:
         return (path, *scaling_limits(path, self.speed_limits, self.accel_limits, cap))
 
     def linear(self, q0: np.ndarray, pose: Pose, speed: float) -> Plan:
-        """Straight TCP line (position linear, orientation slerp), within 5 um of the line."""
+        """Straight TCP line (position linear, orientation slerp), within 5 um of the line
+        away from singularities (see the module's notes on straight lines)."""
         self.check_tcp_speed(speed)
         position, quat = self.check_pose(pose)
         p0, r0 = self.kinematics.fk(q0)
-        length = norm(position - p0)
-        segments = max(1, math.ceil(length / _LINEAR_STEP), math.ceil(angle_between(r0, quat) / _LINEAR_ANGLE_STEP))
-        line = _Line(p0, r0, position, quat)
-        while True:
-            knots, rates = self._line_knots(q0, line, segments)
-            if segments >= _MAX_SEGMENTS or self._follows(knots, rates, line):
-                break
-            segments *= 2
-        path = SampledPath(knots, rates)
+        length, angle = norm(position - p0), angle_between(r0, quat)
+        segments = max(1, math.ceil(length / _LINEAR_STEP), math.ceil(angle / _LINEAR_ANGLE_STEP))
+        finest = max(2, math.ceil(length / _FINEST_STEP), math.ceil(angle / _FINEST_ANGLE_STEP))
+        path = self._line_path(q0, _Line(p0, r0, position, quat), segments, finest)
         cap = speed / length if length > 1e-9 else math.inf
         return (path, *scaling_limits(path, self.speed_limits, self.accel_limits, cap))
 
-    def _line_knots(self, q0: np.ndarray, line: _Line, segments: int) -> tuple[np.ndarray, np.ndarray]:
-        """Joint vectors at t = i / segments along the line, and their rates dq/dt."""
+    def _line_path(self, q0: np.ndarray, line: _Line, segments: int, finest: int) -> SampledPath:
+        """The spline of ``line``, with as few segments from ``segments`` up to ``finest`` as do."""
+        while True:
+            at_finest = segments >= finest
+            solved = self._line_knots(q0, line, segments, refuse=at_finest)
+            if solved is not None:
+                knots, rates = solved
+                if self._follows(knots, rates, line):
+                    return SampledPath(knots, rates)
+                if at_finest:  # near a singularity: tangents from the knots, as dense as ever
+                    return SampledPath(knots)
+            segments = min(2 * segments, finest)
+
+    def _line_knots(self, q0: np.ndarray, line: _Line, segments: int,
+                    refuse: bool) -> tuple[np.ndarray, np.ndarray] | None:
+        """Joint vectors at t = i / segments along the line, and their rates dq/dt.
+
+        None when a knot has no solution near its neighbour (unless ``refuse``: then the
+        line is refused with the reason).
+        """
         rates_at = self.kinematics.joint_rates
         knots, rates = [q0.copy()], [rates_at(q0, line.twist)]
         for i in range(1, segments + 1):
             t = i / segments
-            # Predictor-corrector: seed with the previous knot moved on by its joint rates,
-            # so the damped solve barely touches directions that are weak near a singularity.
-            result = self.kinematics.solve(*line.at(t), knots[-1] + rates[-1] / segments)
-            if not result.converged:
-                raise RobotError(self._unreachable_message(line.p1, result, f"at {t:.0%} of the line"))
-            if np.abs(result.q - knots[-1]).max() > _MAX_KNOT_JUMP:
+            result = self._knot(line, t, knots, rates[-1] / segments)
+            if not result.converged or np.abs(result.q - knots[-1]).max() > _MAX_KNOT_JUMP:
+                if not refuse:
+                    return None
+                if not result.converged:
+                    raise RobotError(self._unreachable_message(line.p1, result, f"at {t:.0%} of the line"))
                 raise RobotError(f"the straight line to {_rounded(line.p1)} passes a singularity "
                                  f"or needs a configuration change at {t:.0%}")
             knots.append(result.q)
             rates.append(rates_at(result.q, line.twist))
         return np.array(knots), np.array(rates)
+
+    def _knot(self, line: _Line, t: float, knots: list[np.ndarray], step: np.ndarray) -> IKResult:
+        """IK of the line at ``t`` from predicted seeds: the last knot moved on by its joint rates
+        (``step``), then the straight extrapolation of the last two knots, then the last knot.
+        The first solution near the last knot wins, else the last seed's result."""
+        last = knots[-1]
+        for seed in (last + step, 2 * last - knots[-2] if len(knots) > 1 else last):
+            result = self.kinematics.solve(*line.at(t), seed)
+            if result.converged and np.abs(result.q - last).max() <= _MAX_KNOT_JUMP:
+                return result
+        return self.kinematics.solve(*line.at(t), last)
 
     def _follows(self, knots: np.ndarray, rates: np.ndarray, line: _Line) -> bool:
         """Whether the spline's TCP is on the line at every segment's midpoint, within the tolerances."""

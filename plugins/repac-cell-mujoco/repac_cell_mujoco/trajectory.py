@@ -18,7 +18,8 @@ class JointPath:
     """Straight line in joint space from ``q0`` to ``q1``."""
 
     def __init__(self, q0: np.ndarray, q1: np.ndarray) -> None:
-        self.q0, self.q1 = np.asarray(q0, float), np.asarray(q1, float)
+        # Copies: the cell keeps q1 as its setpoint while settling, so no caller may hold it.
+        self.q0, self.q1 = np.array(q0, float), np.array(q1, float)
         self._dq = self.q1 - self.q0
 
     def eval(self, s: float) -> tuple[np.ndarray, np.ndarray]:
@@ -49,7 +50,7 @@ class SampledPath:
     """
 
     def __init__(self, knots: np.ndarray, tangents: np.ndarray | None = None) -> None:
-        self.knots = np.asarray(knots, float)
+        self.knots = np.array(knots, float)  # a copy, as in JointPath
         n = len(self.knots)
         if n < 2:
             raise ValueError("a sampled path needs at least two knots")

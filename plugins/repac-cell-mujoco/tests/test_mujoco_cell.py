@@ -131,6 +131,29 @@ def test_planned_line_stays_on_the_line(cell: MujocoCell, offset, turn_deg: floa
         assert angle_between(quat, slerp(r0, r1, float(s))) < 1e-4
 
 
+@pytest.mark.parametrize("wrist, offset", [(0.1, (0.0, 0.15, 0.0)), (0.2, (0.1, 0.1, -0.1)), (0.3, (0.0, 0.3, 0.0))])
+def test_line_near_the_wrist_singularity_is_planned_with_more_knots(cell: MujocoCell, wrist: float, offset) -> None:
+    """Axis 5 near zero: the joint rates grow, so the first 50 mm knots miss; denser ones do not."""
+    q_mid = np.array(cell.home)
+    q_mid[4] = wrist
+    p_mid, r_mid = split(cell.forward_kinematics(q_mid))
+    start = np.array(cell.solve_ik(make_pose(p_mid - offset, r_mid), q_mid))
+    goal = p_mid + offset
+    path, _, _ = cell.planner.linear(start, make_pose(goal, r_mid), 0.25)
+    assert len(path.knots) - 1 > math.ceil(2 * np.linalg.norm(offset) / 0.05)  # refined
+    p0 = p_mid - offset
+    for s, q in zip(np.linspace(0.0, 1.0, 201), path.eval_many(np.linspace(0.0, 1.0, 201))[0], strict=True):
+        assert np.linalg.norm(cell.kinematics.fk(q)[0] - (p0 + s * (goal - p0))) < 5e-6
+
+
+def test_a_joint_target_is_copied_not_kept(cell: MujocoCell) -> None:
+    target = np.array(cell.home) + 0.2
+    cell.run(cell.move_joints(target, 0.5))
+    target[:] = 0.0  # the caller reuses its array
+    cell.settle(0.3)
+    assert np.allclose(cell.joint_positions(), np.array(cell.home) + 0.2, atol=1e-4)
+
+
 @pytest.mark.parametrize("brick, product, index", [("brick2", "tower", 1), ("brick1", "tower", 0)])
 def test_pick_and_place_within_tolerance(cell: MujocoCell, brick: str, product: str, index: int) -> None:
     target = cell.product_targets(product)[index].pose
