@@ -30,7 +30,7 @@ from . import scene
 from .camera import Cameras
 from .data import CellData, load_cell_data
 from .errors import RobotError
-from .kinematics import Kinematics
+from .kinematics import Kinematics, as_slice
 from .motion import ArmMotion, GripMotion, _CellMotion
 from .planner import Planner
 from .poses import Pose, make_pose, split
@@ -68,18 +68,18 @@ class MujocoCell:
     def _setup_indices(self) -> None:
         m = self.model
         names = [j.name for j in self.data.joints]
-        self._qadr = _as_slice([m.jnt_qposadr[m.joint(n).id] for n in names])
-        self._dadr = _as_slice([m.jnt_dofadr[m.joint(n).id] for n in names])
+        self._qadr = as_slice([m.jnt_qposadr[m.joint(n).id] for n in names])
+        self._dadr = as_slice([m.jnt_dofadr[m.joint(n).id] for n in names])
         pos_ids = [m.actuator(f"{n}_pos").id for n in names]
         vel_ids = [m.actuator(f"{n}_vel").id for n in names]
-        self._act_pos, self._act_vel = _as_slice(pos_ids), _as_slice(vel_ids)
+        self._act_pos, self._act_vel = as_slice(pos_ids), as_slice(vel_ids)
         self._act_grip = m.actuator(scene.GRIPPER_ACTUATOR).id
         # Both servo sets as one block of ``ctrl`` (scene.py interleaves them), so that a cycle
         # of a tabulated motion writes its setpoints with one assignment of a prepared row.
         block = sorted(pos_ids + vel_ids)
-        self._arm_ctrl = _as_slice(block)
-        self._row_pos = _as_slice([block.index(i) for i in pos_ids])
-        self._row_vel = _as_slice([block.index(i) for i in vel_ids])
+        self._arm_ctrl = as_slice(block)
+        self._row_pos = as_slice([block.index(i) for i in pos_ids])
+        self._row_vel = as_slice([block.index(i) for i in vel_ids])
         self._finger_q = [m.jnt_qposadr[m.joint(n).id] for n in scene.FINGER_JOINTS]
         self._finger_v = [m.jnt_dofadr[m.joint(n).id] for n in scene.FINGER_JOINTS]
         self._pads = [m.geom(n).id for n in scene.PAD_GEOMS]
@@ -334,13 +334,6 @@ class MujocoCell:
         ctrl[self._act_pos] = self._q_ref
         ctrl[self._act_vel] = 0.0 if qdot is None else qdot
 
-    def _command_arm_fresh(self, q: np.ndarray, qdot: np.ndarray) -> None:
-        """``_command_arm(q, qdot)`` for a float array ``q`` nobody else holds (kept without a copy)."""
-        self._q_ref = q
-        ctrl = self._ctrl
-        ctrl[self._act_pos] = q
-        ctrl[self._act_vel] = qdot
-
     def _command_gripper(self, width: float) -> None:
         self._width_ref = float(width)
         self._ctrl[self._act_grip] = self._width_ref
@@ -403,15 +396,6 @@ class MujocoCell:
 
 
 _largest = np.maximum.reduce  # ``a.max()`` without the Python frame ndarray.max goes through
-
-
-def _as_slice(indices: Sequence[int]) -> slice | np.ndarray:
-    """Evenly spaced indices as a slice (a view: cheaper than fancy indexing every cycle)."""
-    idx = [int(i) for i in indices]
-    step = idx[1] - idx[0] if len(idx) > 1 else 1
-    if step > 0 and idx == list(range(idx[0], idx[-1] + 1, step)):
-        return slice(idx[0], idx[-1] + 1, step)
-    return np.array(idx)
 
 
 def create(config: dict[str, Any]) -> MujocoCell:

@@ -58,8 +58,8 @@ class Kinematics:
         self._model = model
         self._data = mujoco.MjData(model)
         ids = [model.joint(n).id for n in joint_names]
-        self._qadr = _as_slice([model.jnt_qposadr[i] for i in ids])
-        self._dadr = _as_slice([model.jnt_dofadr[i] for i in ids])
+        self._qadr = as_slice([model.jnt_qposadr[i] for i in ids])
+        self._dadr = as_slice([model.jnt_dofadr[i] for i in ids])
         self._site = model.site(site_name).id
         self.lower = np.array([model.jnt_range[i][0] for i in ids])
         self.upper = np.array([model.jnt_range[i][1] for i in ids])
@@ -83,11 +83,6 @@ class Kinematics:
         self._qpos[self._qadr] = q
         mujoco.mj_kinematics(self._model, self._data)
 
-    def position(self, q: Sequence[float]) -> np.ndarray:
-        """TCP position for joint vector ``q`` (``fk`` without the orientation)."""
-        self._set(np.asarray(q, dtype=float))
-        return self._tcp_pos.copy()
-
     def positions(self, qs: np.ndarray) -> np.ndarray:
         """TCP positions for the joint vectors in the rows of ``qs``."""
         out = np.empty((len(qs), 3))
@@ -100,11 +95,6 @@ class Kinematics:
         """TCP position and (w, x, y, z) quaternion for joint vector ``q``."""
         self._set(np.asarray(q, dtype=float))
         return self._tcp_pos.copy(), quat_from_mat(self._tcp_mat)
-
-    def jacobian(self, q: Sequence[float]) -> np.ndarray:
-        """6 x 6 TCP Jacobian (linear rows, then angular rows) at ``q``."""
-        self._set(np.asarray(q, dtype=float))
-        return self._jacobian_here().copy()
 
     def joint_rates(self, q: np.ndarray, twist: np.ndarray, damping: float = 1e-6) -> np.ndarray:
         """Joint velocity giving the TCP ``twist`` (linear, then angular; world frame) at ``q``.
@@ -178,8 +168,8 @@ class Kinematics:
         return IKResult(q, False, perr, rerr, max_iterations)
 
 
-def _as_slice(indices: Sequence[int]) -> slice | np.ndarray:
-    """Evenly spaced indices as a slice (a view: cheaper than fancy indexing)."""
+def as_slice(indices: Sequence[int]) -> slice | np.ndarray:
+    """Evenly spaced indices as a slice (a view: cheaper than fancy indexing every cycle)."""
     idx = [int(i) for i in indices]
     step = idx[1] - idx[0] if len(idx) > 1 else 1
     if step > 0 and idx == list(range(idx[0], idx[-1] + 1, step)):

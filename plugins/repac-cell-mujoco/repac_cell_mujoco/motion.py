@@ -128,8 +128,8 @@ class ArmMotion(_CellMotion):
         self._s, self._sdot = profile.at(self._clock)
         if self._clock >= profile.duration:
             self._sdot = 0.0
-        q, dq = self.path.eval(s_mid)  # fresh arrays: the cell may keep q without a copy
-        cell._cycle(lambda: cell._command_arm_fresh(q, dq * sdot_mid))
+        q, dq = self.path.eval(s_mid)  # fresh arrays: the cell keeps q without a copy
+        cell._cycle_arm(q, cell._arm_rows(q[None, :], (dq * sdot_mid)[None, :])[0])
 
     def _settled(self) -> bool:
         cell = self._cell
