@@ -38,8 +38,6 @@ _ROUTINES = {
     State.CLEARING: "on_clearing",
 }
 
-_EXECUTE = State.EXECUTE
-
 
 class Skill:
     """Base of every skill. Subclass :class:`PrimitiveSkill` or :class:`CompositeSkill`."""
@@ -144,7 +142,7 @@ class Skill:
         with self._drive:
             state = self._state
             try:
-                if state is _EXECUTE:  # the control loop's case: one cycle of the work, nothing else
+                if state is State.EXECUTE:  # the control loop's case: one cycle of the work, nothing else
                     done = self.on_execute()
                 else:
                     name = _ROUTINES.get(state)
