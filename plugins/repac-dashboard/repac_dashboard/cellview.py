@@ -4,7 +4,8 @@
 ``MeshcatMirror``), embeds its page in an IFrame and moves the mirrored bodies
 from the cell's control cycles (``cell.on_cycle``), at ``fps`` frames per
 simulated second, paced to ``pace`` times real time (0: as fast as the cell
-runs). The server ends with ``close()`` or when the kernel exits.
+runs). A ``cell.reset()`` (simulated time back to 0) restarts the frame clock
+and the pacing. The server ends with ``close()`` or when the kernel exits.
 
 :func:`render_on_one_thread` works around the cell's renderer keeping its EGL
 context current on the thread that rendered first: every ``capture`` then runs
@@ -32,8 +33,7 @@ class CellView:
         self.mirror = MeshcatMirror(cell.model, cell.mjdata)
         self._lock = threading.Lock()
         self._period = 1.0 / fps
-        self._next = cell.time
-        self._sim0, self._wall0 = cell.time, time.perf_counter()
+        self._restart(cell.time)
         self._previous = getattr(cell, "on_cycle", None)
         cell.on_cycle = self._cycle
         self.frames = 0
@@ -73,10 +73,18 @@ class CellView:
             self.mirror.update()
             self.frames += 1
 
+    def _restart(self, now: float) -> None:
+        """Frame clock and pacing from simulated time ``now`` and this wall-clock instant on."""
+        self._next = self._last = now
+        self._sim0, self._wall0 = now, time.perf_counter()
+
     def _cycle(self) -> None:
         if self._previous is not None:
             self._previous()
         now = self.cell.time
+        if now < self._last:  # the cell was reset: its time starts again
+            self._restart(now)
+        self._last = now
         if now + 1e-9 < self._next:
             return
         self._next = max(self._next + self._period, now)
@@ -112,8 +120,11 @@ class _Renderer:
 
     def close(self) -> None:
         cameras = getattr(self.cell, "cameras", None)
-        if cameras is not None:
-            self.pool.submit(cameras.close).result()
+        try:
+            if cameras is not None:
+                self.pool.submit(cameras.close).result()
+        except RuntimeError:  # at interpreter exit the pool takes no more work; the process frees the context
+            pass
         self.pool.shutdown()
 
 

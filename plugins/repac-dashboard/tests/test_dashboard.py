@@ -126,3 +126,21 @@ def test_blackboard_and_kb_views_follow_changes(manager) -> None:
     view.buttons["update"].click()
     assert "Error" in view.message.value and board.get("brick1")["colour"] == "blue"
     view.close()
+
+
+def test_cell_view_keeps_mirroring_after_a_reset(stage1) -> None:
+    """``cell.reset()`` sends simulated time back to 0; the view's frame clock (and its pacing)
+    starts again instead of waiting until the cell catches up with the time before the reset."""
+    from repac_dashboard import CellView
+
+    _, cell = stage1
+    view = CellView(cell, fps=25.0, pace=0)
+    try:
+        cell.run(cell.move_joints(cell.camera_clear, 1.0))
+        before_reset, simulated = view.frames, cell.time
+        assert before_reset >= 0.9 * 25.0 * simulated
+        cell.reset()
+        cell.run(cell.move_joints(cell.camera_clear, 1.0))
+        assert view.frames - before_reset >= 0.9 * 25.0 * cell.time
+    finally:
+        view.close()
