@@ -148,13 +148,11 @@ class Viewing:
     """The meshcat mirror, updated from the cell's control cycles (live: paced to real time)."""
 
     def __init__(self, cell: Any, live: bool, replay: bool) -> None:
-        from .viewer import MeshcatMirror
+        from .viewer import FrameClock, MeshcatMirror
 
         self.cell, self.live, self.replay = cell, live, replay
         self.mirror = MeshcatMirror(cell.model, cell.mjdata)
-        self.period = 1.0 / VIEW_FPS
-        self.next_frame = cell.time
-        self.sim0, self.wall0 = cell.time, time.perf_counter()
+        self.clock = FrameClock(VIEW_FPS, 1.0 if live else 0.0, cell.time)
         cell.on_cycle = self._cycle
 
     @property
@@ -163,16 +161,13 @@ class Viewing:
 
     def _cycle(self) -> None:
         now = self.cell.time
-        if now + 1e-9 < self.next_frame:
+        if not self.clock.due(now):
             return
-        self.next_frame += self.period
         if self.replay:
             self.mirror.record(VIEW_FPS)
         if self.live:
             self.mirror.update()
-            ahead = (now - self.sim0) - (time.perf_counter() - self.wall0)
-            if ahead > 0:
-                time.sleep(ahead)
+            self.clock.keep_pace(now)
 
     def save(self, path: Path) -> list[str]:
         """Write the replay; returns any network URLs found in it (there should be none)."""

@@ -2,13 +2,16 @@
 
 The meshcat server is started on 127.0.0.1 only (meshcat 0.3.2 listens on every
 address by default). ``static_html`` returns a self-contained page (no network)
-with the recorded animation.
+with the recorded animation. :class:`FrameClock` says when a control cycle should
+draw a frame and keeps a live view at its pace (the demo's ``--view`` and the
+dashboard use the same one).
 """
 
 from __future__ import annotations
 
 import subprocess
 import sys
+import time
 from typing import Any
 
 import mujoco
@@ -21,6 +24,44 @@ _LOCAL_SERVER = (
     "import meshcat.servers.zmqserver as z\n"
     "z.main()\n"
 )
+
+
+class FrameClock:
+    """Frames every ``1 / fps`` simulated seconds, paced to ``pace`` x real time (0: unpaced).
+
+    A run that falls behind by more than half a second (a hold, a pause between
+    tasks) is paced from there on rather than hurried; simulated time going
+    back (``cell.reset()``) starts the clock again.
+    """
+
+    def __init__(self, fps: float, pace: float, now: float) -> None:
+        self.period, self.pace = 1.0 / fps, pace
+        self.restart(now)
+
+    def restart(self, now: float) -> None:
+        """Count frames and pace from simulated time ``now`` and this wall-clock instant on."""
+        self._next = self._last = now
+        self._sim0, self._wall0 = now, time.perf_counter()
+
+    def due(self, now: float) -> bool:
+        """Whether a frame is due at simulated time ``now`` (call once per control cycle)."""
+        if now < self._last:
+            self.restart(now)
+        self._last = now
+        if now + 1e-9 < self._next:
+            return False
+        self._next = max(self._next + self.period, now)
+        return True
+
+    def keep_pace(self, now: float) -> None:
+        """Sleep while the simulation is ahead of ``pace`` x real time."""
+        if not self.pace or self.pace <= 0:
+            return
+        ahead = (now - self._sim0) / self.pace - (time.perf_counter() - self._wall0)
+        if ahead > 0:
+            time.sleep(ahead)
+        elif ahead < -0.5:
+            self._sim0, self._wall0 = now, time.perf_counter()
 
 
 class LocalServer:

@@ -26,3 +26,13 @@ def test_meshcat_mirror_records_a_self_contained_replay(cell: MujocoCell) -> Non
     assert html.lstrip().lower().startswith("<!doctype html") or "<html" in html[:500].lower()
     assert "https://" not in html  # no network needed to view it
     assert mirror.server is None
+
+
+def test_frame_clock_draws_at_its_rate_and_starts_again_after_a_reset() -> None:
+    from repac_cell_mujoco.viewer import FrameClock
+
+    clock = FrameClock(fps=25.0, pace=0.0, now=0.0)
+    cycles = [k * 0.008 for k in range(126)]              # 1 s of 8 ms control cycles
+    assert sum(clock.due(t) for t in cycles) == 26       # t = 0, 0.04, ..., 1.0
+    assert sum(clock.due(t) for t in cycles) == 26       # time went back to 0: the same again
+    assert not clock.due(1.0) and clock.due(1.04)

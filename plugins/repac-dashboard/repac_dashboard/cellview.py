@@ -18,7 +18,6 @@ from __future__ import annotations
 import atexit
 import html
 import threading
-import time
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
@@ -27,13 +26,12 @@ import ipywidgets as W
 
 class CellView:
     def __init__(self, cell: Any, fps: float = 25.0, pace: float = 1.0, height: int = 420) -> None:
-        from repac_cell_mujoco.viewer import MeshcatMirror  # the cell plugin's mirror
+        from repac_cell_mujoco.viewer import FrameClock, MeshcatMirror  # the cell plugin's mirror
 
-        self.cell, self.fps, self.pace = cell, fps, pace
+        self.cell, self.fps = cell, fps
         self.mirror = MeshcatMirror(cell.model, cell.mjdata)
         self._lock = threading.Lock()
-        self._period = 1.0 / fps
-        self._restart(cell.time)
+        self._clock = FrameClock(fps, pace, cell.time)
         self._previous = getattr(cell, "on_cycle", None)
         cell.on_cycle = self._cycle
         self.frames = 0
@@ -73,28 +71,22 @@ class CellView:
             self.mirror.update()
             self.frames += 1
 
-    def _restart(self, now: float) -> None:
-        """Frame clock and pacing from simulated time ``now`` and this wall-clock instant on."""
-        self._next = self._last = now
-        self._sim0, self._wall0 = now, time.perf_counter()
+    @property
+    def pace(self) -> float:
+        """Multiple of real time the view holds the run to (0: as fast as the cell runs)."""
+        return self._clock.pace
+
+    @pace.setter
+    def pace(self, value: float) -> None:
+        self._clock.pace = value
 
     def _cycle(self) -> None:
         if self._previous is not None:
             self._previous()
         now = self.cell.time
-        if now < self._last:  # the cell was reset: its time starts again
-            self._restart(now)
-        self._last = now
-        if now + 1e-9 < self._next:
-            return
-        self._next = max(self._next + self._period, now)
-        self.update()
-        if self.pace and self.pace > 0:
-            ahead = (now - self._sim0) / self.pace - (time.perf_counter() - self._wall0)
-            if ahead > 0:
-                time.sleep(ahead)
-            elif ahead < -0.5:  # after a hold or a pause between tasks: pace from here on
-                self._sim0, self._wall0 = now, time.perf_counter()
+        if self._clock.due(now):
+            self.update()
+            self._clock.keep_pace(now)
 
     def static_html(self) -> str:
         """The scene as a self-contained HTML page (no network)."""
