@@ -70,9 +70,14 @@ def test_skills_view_lists_the_load_report(manager) -> None:
 
 
 def test_task_panel_hold_unhold_and_stop(stage1) -> None:
+    from repac_cell_mujoco.viewer import FrameClock
     from repac_dashboard import TaskPanel
 
     app, cell = stage1
+    # paced to real time, as the dashboard's view paces it (unpaced, the tower is done in 0.2 s:
+    # a test that clicks with a person's timing would race the robot)
+    clock = FrameClock(fps=25.0, pace=1.0, now=cell.time)
+    cell.on_cycle = lambda: clock.due(cell.time) and clock.keep_pace(cell.time)
     panel = TaskPanel(app, plans={"tower": LEGO / "products" / "tower.yaml"})
     assert panel.buttons["plan"].layout.display == "none"  # stage 1: no planner
     task = panel.run()
@@ -87,8 +92,8 @@ def test_task_panel_hold_unhold_and_stop(stage1) -> None:
     time.sleep(0.3)
     assert panel.progress.value == done  # nothing moves on while held
     panel.buttons["unhold"].click()
-    time.sleep(0.05)  # unpaced, the tower is done in about a second
-    assert panel.progress.value < panel.progress.max or str(task.status) == "running"
+    time.sleep(0.05)
+    assert str(task.status) == "running" and panel.progress.value < panel.progress.max  # the tower takes 23 s
     panel.buttons["stop"].click()
     assert str(panel.wait(30)) == "stopped"
     assert "stopped" in panel.status.value and "stopped on request" in panel.message.value
