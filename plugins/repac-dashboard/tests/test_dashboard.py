@@ -71,6 +71,7 @@ def test_skills_view_lists_the_load_report(manager) -> None:
 
 def test_task_panel_hold_unhold_and_stop(stage1) -> None:
     from repac_cell_mujoco.viewer import FrameClock
+
     from repac_dashboard import TaskPanel
 
     app, cell = stage1
