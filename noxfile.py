@@ -1,4 +1,4 @@
-"""Test, lint, benchmark and demo sessions for repac (``nox -l`` lists them)."""
+"""Test, notebook, lint, benchmark, demo and publish sessions for repac (``nox -l`` lists them)."""
 
 from __future__ import annotations
 

@@ -202,14 +202,15 @@ def build_parser(manager: SkillsManager) -> argparse.ArgumentParser:
     return parser
 
 
-#: Commands that only read the marketplace's catalogue: they load no installed plugin,
-#: so browsing never imports or runs skill code.
-_BROWSING = {("market", "search"), ("market", "show"), ("market", "list"), ("market", "serve")}
+#: Commands that never use the installed plugins, so they load none: browsing the catalogue
+#: never imports or runs skill code, and publishing or scaffolding skips the load (about 1 s).
+_NO_PLUGINS = {("market", "search"), ("market", "show"), ("market", "list"), ("market", "serve"),
+               ("market", "publish"), ("skill", "new")}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     words = tuple(sys.argv[1:] if argv is None else argv)[:2]
-    manager = SkillsManager(installed=words not in _BROWSING)
+    manager = SkillsManager(installed=words not in _NO_PLUGINS)
     manager.load()
     parser = build_parser(manager)
     args = parser.parse_args(argv)

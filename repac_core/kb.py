@@ -97,10 +97,8 @@ class KnowledgeBase:
             if rule.kind == "link" and identity:  # atoms of others that name this object
                 for source in list(self._sources.get((rule.parameter, object_id), ())):
                     self._recompute(source, rule)
-            if rule.kind == "same" and (identity or rule.parameter in changed) and (
-                    self._fits(object_id, rule.types[1])
-                    or old_type is not None and self.domain.is_a(old_type, rule.types[1])):
-                self._refresh_pairs_with(object_id, rule, old)  # only a second argument has such pairs
+            if rule.kind == "same" and (identity or rule.parameter in changed):
+                self._refresh_pairs_with(object_id, rule, old, old_type)
         for target, rule in targets:
             self._recompute(target, rule)
 
@@ -152,11 +150,14 @@ class KnowledgeBase:
             self._owned[key] = fresh
             self._atoms |= fresh
 
-    def _refresh_pairs_with(self, object_id: str, rule: Rule, old: Mapping[str, Any] | None) -> None:
+    def _refresh_pairs_with(self, object_id: str, rule: Rule, old: Mapping[str, Any] | None,
+                            old_type: str | None) -> None:
         """(rule ?x object_id) for every ?x sharing the old or the new value."""
+        second = self._fits(object_id, rule.types[1])
+        if not second and not (old_type is not None and self.domain.is_a(old_type, rule.types[1])):
+            return  # a second argument neither before nor after: no such pairs
         values = (old or {}).get(rule.parameter), self._values.get(object_id, {}).get(rule.parameter)
         peers = set().union(*(self._same.get((rule.parameter, v), set()) for v in values if v is not None))
-        second = self._fits(object_id, rule.types[1])
         for peer in peers - {object_id}:
             if not self._fits(peer, rule.types[0]):
                 continue  # not a first argument: it owns no such atom (its type changing recomputes it)

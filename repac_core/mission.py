@@ -48,12 +48,13 @@ def parse_mission(data: Any, domain: Domain, objects: dict[str, str], source: st
     if unknown:
         raise MissionError(f"{source}: unknown key(s) {', '.join(sorted(map(str, unknown)))}")
     raw = data["goal"]
+    lowered = {name.lower(): name for name in objects}  # once per mission, not once per literal
     if isinstance(raw, str):
-        goal = _expand(_sexpr(raw, source), objects, domain, source, "goal")
+        goal = _expand(_sexpr(raw, source), objects, lowered, domain, source, "goal")
     elif isinstance(raw, list) and raw and all(isinstance(g, str) for g in raw):
         goal = []
         for index, text in enumerate(raw):
-            goal += _expand(_sexpr(text, source), objects, domain, source, f"goal[{index}]")
+            goal += _expand(_sexpr(text, source), objects, lowered, domain, source, f"goal[{index}]")
     else:
         raise MissionError(f"{source}: goal: expected a list of literals or one PDDL formula")
     if not goal:
@@ -85,21 +86,20 @@ def _sexpr(text: str, source: str) -> Any:
     return stack[0][0]
 
 
-def _expand(form: list[Any], objects: dict[str, str], domain: Domain, source: str, where: str,
-            binding: dict[str, str] | None = None, lowered: dict[str, str] | None = None) -> list[Literal]:
+def _expand(form: list[Any], objects: dict[str, str], lowered: dict[str, str], domain: Domain, source: str,
+            where: str, binding: dict[str, str] | None = None) -> list[Literal]:
+    """Ground literals of ``form``; ``lowered`` maps each object id, lower-cased, to its spelling."""
     binding = binding or {}
-    if lowered is None:  # once per formula, not once per literal (a forall over N objects: N literals)
-        lowered = {name.lower(): name for name in objects}
     head = form[0] if form else None
     if head == "and":
-        return [lit for sub in form[1:] for lit in _expand(sub, objects, domain, source, where, binding, lowered)]
+        return [lit for sub in form[1:] for lit in _expand(sub, objects, lowered, domain, source, where, binding)]
     if head == "forall":
         if len(form) != 3 or not isinstance(form[1], list):
             raise MissionError(f"{source}: {where}: expected (forall (?x - type) formula)")
         variables = _typed_variables(form[1], domain, source, where)
         results: list[Literal] = []
         for values in _combinations(variables, objects, domain):
-            results += _expand(form[2], objects, domain, source, where, {**binding, **values}, lowered)
+            results += _expand(form[2], objects, lowered, domain, source, where, {**binding, **values})
         return results
     text = _render(form, binding)
     try:

@@ -128,7 +128,7 @@ class TaskPlanner:
                                  ) from error
         solved = time.perf_counter()
         spelled = {name.lower(): name for name in self.kb.objects}  # once, not once per plan line
-        actions = [parse_action(line, self.kb.objects, spelled) for line in lines]
+        actions = [parse_action(line, spelled) for line in lines]
         plan = self.to_plan(mission, actions)
         done = time.perf_counter()
         return PlanResult(mission, backend.name, problem, problem_file, actions, plan, done - started,
@@ -154,14 +154,12 @@ def _pddl_name(text: str) -> str:
     return name if name[0].isalpha() else f"m-{name}"
 
 
-def parse_action(line: str, objects: Iterable[str],
-                 spelled: Mapping[str, str] | None = None) -> tuple[str, tuple[str, ...]]:
-    """``(pick_brick b1 table gripper)`` -> name and arguments, with the KB's spelling of ids."""
+def parse_action(line: str, spelled: Mapping[str, str]) -> tuple[str, tuple[str, ...]]:
+    """``(pick_brick b1 table gripper)`` -> name and arguments, with the KB's spelling of ids
+    (``spelled`` maps each object id, lower-cased, to its spelling)."""
     tokens = line.strip().strip("()").split()
     if not tokens:
         raise PlanningError(f"cannot read plan line {line!r}")
-    if spelled is None:
-        spelled = {name.lower(): name for name in objects}
     return tokens[0].lower(), tuple(spelled.get(t.lower(), t) for t in tokens[1:])
 
 

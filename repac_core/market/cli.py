@@ -39,7 +39,7 @@ def _compat(release: Release) -> str:
     return "ok" if problem is None else problem
 
 
-def _installed_note(release: Release, skill: str, manager: SkillsManager) -> str:
+def _installed_note(release: Release) -> str:
     """From the installed distributions' metadata only: browsing imports no plugin."""
     from importlib import metadata
 
@@ -111,8 +111,9 @@ def _show(manager: SkillsManager, args: argparse.Namespace) -> int:
     if releases:
         release = releases[-1]
         print("\n".join(_release_lines(catalogue, release)))
+        installed = _installed_note(release)
         for skill in release.skills:
-            print(f"\n{format_description(skill)}\nInstalled here: {_installed_note(release, skill.name, manager)}")
+            print(f"\n{format_description(skill)}\nInstalled here: {installed}")
         return 0
     offering = catalogue.skill_releases(args.name)
     if not offering:
@@ -122,7 +123,7 @@ def _show(manager: SkillsManager, args: argparse.Namespace) -> int:
     print(format_description(skill))
     print(f"\nFrom: {release}")
     print("\n".join(_release_lines(catalogue, release)[1:]))
-    print(f"Installed here: {_installed_note(release, skill.name, manager)}")
+    print(f"Installed here: {_installed_note(release)}")
     print(f"Install: repac market install {release.name}")
     return 0
 
@@ -161,7 +162,7 @@ def _skill_new(manager: SkillsManager, args: argparse.Namespace) -> int:
     from ..scaffold import create_skill_package
 
     folder = create_skill_package(args.name, args.path)
-    print(f"created {folder}\n  next: pip install -e {folder} && pytest {folder}"
+    print(f"created {folder}\n  next: pip install -e \"{folder}[test]\" && pytest {folder}"
           f"\n        repac market publish {folder}")
     return 0
 

@@ -10,9 +10,8 @@ import re
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 
-import yaml
-
 from ..errors import PlanError
+from ..files import read_yaml
 from ..manager import SkillsManager
 from .catalogue import Catalogue
 from .errors import MarketError
@@ -24,12 +23,8 @@ Say = Callable[[str], None]
 
 def skills_in_plan(path: str | Path) -> list[str]:
     """The skill names a plan file's steps call, in order of first use."""
-    try:
-        data = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
-    except OSError as error:
-        raise PlanError(str(path), [f"cannot read: {error.strerror or error}"]) from error
-    except yaml.YAMLError as error:
-        raise PlanError(str(path), [f"not valid YAML: {error}"]) from error
+    path = Path(path)
+    data = read_yaml(path, lambda problem: PlanError(str(path), [problem]), "plan")
     steps = data.get("steps") if isinstance(data, dict) else data
     if not isinstance(steps, list):
         return []

@@ -20,7 +20,6 @@ import hashlib
 import html
 import os
 import re
-import socket
 import tempfile
 import urllib.error
 import urllib.parse
@@ -131,7 +130,7 @@ class Index:
             raise MarketError(f"{url}: the marketplace did not answer within {self.timeout:g} s") from error
         except urllib.error.URLError as error:
             reason = error.reason
-            if isinstance(reason, (TimeoutError, socket.timeout)):
+            if isinstance(reason, TimeoutError):
                 raise MarketError(f"{url}: the marketplace did not answer within {self.timeout:g} s") from error
             raise MarketError(f"{url}: cannot reach the marketplace: {reason}") from error
         except OSError as error:

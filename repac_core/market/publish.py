@@ -154,10 +154,20 @@ def declared_release(source: Path) -> tuple[str, str] | None:
     return (project["name"], project["version"]) if isinstance(project.get("name"), str) else None
 
 
-def _check_new(catalogue: Catalogue, release: Release, label: str) -> None:
-    if catalogue.find(release.name, release.version):
-        raise PublishError(label, f"version {release.version} is already published; published versions are "
-                                  "immutable: raise the version in pyproject.toml")
+def _already_published(catalogue: Catalogue, release: Release, label: str, skip_existing: bool, say: Say,
+                       step: str) -> bool:
+    """True: ``release``'s version is published and ``skip_existing`` skips it (said); published
+    without ``skip_existing`` is refused; False: not published yet."""
+    if not catalogue.find(release.name, release.version):
+        return False
+    if skip_existing:
+        say(f"{step} {release}: already published, skipped")
+        return True
+    raise PublishError(label, f"version {release.version} is already published; published versions are "
+                              "immutable: raise the version in pyproject.toml")
+
+
+def _check_skills_new(catalogue: Catalogue, release: Release, label: str) -> None:
     for skill in release.skills:
         owners = {r.project for r in catalogue.skill_releases(skill.name)} - {release.project}
         if owners:
@@ -175,29 +185,25 @@ def publish(paths: Sequence[str | Path], index: Index, say: Say = print, isolati
         catalogue = Catalogue.load(index)
         built: list[Built] = []
         for number, path in enumerate(paths, 1):
-            source = Path(path).resolve()
+            source, step = Path(path).resolve(), f"[{number}/{len(paths)}]"
             declared = declared_release(source)
             try:
                 known = catalogue.find(*declared) if declared else None
             except InvalidVersion:
                 known = None
-            if known and skip_existing:
-                say(f"[{number}/{len(paths)}] {known}: already published, skipped")
-                continue
-            if known:
-                _check_new(catalogue, known, f"{known} ({source})")
-            say(f"[{number}/{len(paths)}] building {source} ...")
+            if known and _already_published(catalogue, known, f"{known} ({source})", skip_existing, say, step):
+                continue  # known before building: skipped (or refused) without a build
+            say(f"{step} building {source} ...")
             item = inspect(source, Path(tmp, str(number)), isolation, allow_no_skills)
             release = item.release
             label = f"{release} ({source})"
-            if skip_existing and catalogue.find(release.name, release.version):
-                say(f"[{number}/{len(paths)}] {release}: already published, skipped")
+            if _already_published(catalogue, release, label, skip_existing, say, step):
                 continue
-            _check_new(catalogue, release, label)
+            _check_skills_new(catalogue, release, label)
             catalogue.add(release)
             built.append(item)
             skills = ", ".join(s.name for s in release.skills) or "no skills"
-            say(f"[{number}/{len(paths)}] {release}: {skills}")
+            say(f"{step} {release}: {skills}")
         if built:
             _write(root, catalogue, built)
     for item in built:
