@@ -33,6 +33,7 @@ from .errors import RobotError
 from .kinematics import Kinematics, as_slice
 from .motion import ArmMotion, GripMotion, _CellMotion
 from .planner import Planner
+from .plugin import CAPABILITIES
 from .poses import Pose, make_pose, split
 
 
@@ -117,7 +118,7 @@ class MujocoCell:
             joint_names=tuple(j.name for j in joints),
             joint_limits=tuple((j.lower, j.upper) for j in joints),
             joint_speed_limits=tuple(float(v) for v in self.speed_limits),
-            capabilities=frozenset({"joint_motion", "cartesian_motion", "gripper", "rgbd_camera"}),
+            capabilities=CAPABILITIES,
             max_tcp_speed=float(arm["max_tcp_speed"]),
         )
 
@@ -220,7 +221,8 @@ class MujocoCell:
         if self._active is not None:
             self._active._interrupt()
         for _ in range(max(0, round(seconds / self.control_period))):
-            self._cycle(lambda: self._command_arm(None, None))
+            self._command_arm(None, None)
+            self._cycle()
 
     def run(self, motion: Any, timeout: float = 30.0) -> Any:
         """Step ``motion`` until it finishes; raise RobotError on a timeout."""
@@ -295,15 +297,12 @@ class MujocoCell:
     def _activate(self, motion: _CellMotion) -> None:
         self._active = motion
 
-    def _cycle(self, command: Callable[[], None] | None) -> None:
-        """One control cycle: ``command()`` sets the setpoints (None: they are set already),
-        then the physics steps.
+    def _cycle(self) -> None:
+        """One control cycle on the setpoints as the caller has set them: the physics steps.
 
         Setpoints are updated once per cycle (the servos themselves act at every
         physics step); motions command the mid-cycle value of their trajectory.
         """
-        if command is not None:
-            command()
         self._step_physics(self.substeps)
         if self.on_cycle is not None:
             self.on_cycle()

@@ -108,7 +108,8 @@ class ArmMotion(_CellMotion):
         if self._sdot > 0.0:
             self._follow()
         else:
-            self._cell._cycle(lambda: self._cell._command_arm(self.path.eval(self._s)[0], None))
+            self._cell._command_arm(self.path.eval(self._s)[0], None)
+            self._cell._cycle()
         return self._sdot <= 0.0 and self._cell._arm_settled_on_setpoint()
 
     def _interrupt(self) -> None:
@@ -144,8 +145,8 @@ class ArmMotion(_CellMotion):
 
 class _Setpoints:
     """A trapezoid's control cycles worked out at once: the setpoint and velocity feed-forward
-    each cycle commands (mid-cycle values, as :meth:`ArmMotion._follow` computes one by one)
-    and s, ds/dt at each cycle's end.
+    each cycle commands (mid-cycle values) and s, ds/dt at each cycle's end, the scheme
+    :meth:`ArmMotion._follow` runs one cycle at a time on a braking ramp.
 
     Tabulating is vectorised numpy at the first step of a profile; each control cycle then
     only looks its row up, which is most of what the cell's Python costs per cycle.
@@ -218,7 +219,7 @@ class GripMotion(_CellMotion):
         ref, ramp = cell._width_ref, self._ramp
         if ref != self.width:
             cell._command_gripper(ref + min(ramp, max(-ramp, self.width - ref)))
-        cell._cycle(None)
+        cell._cycle()
         self._elapsed += cell.control_period
         self._check_finished()
         return self._done
@@ -232,7 +233,8 @@ class GripMotion(_CellMotion):
         if not self._braking and not cell.gripper_state().holding:
             cell._command_gripper(cell.gripper_width())
         self._braking = True
-        cell._cycle(lambda: cell._command_arm(None, None))
+        cell._command_arm(None, None)
+        cell._cycle()
         return cell._finger_speed() < 1e-3
 
     def _check_finished(self) -> None:
@@ -242,7 +244,8 @@ class GripMotion(_CellMotion):
         slow, ramp_done = speed < 5e-3, cell._width_ref == self.width
         if not ramp_done and not slow and self._elapsed <= self._timeout:
             return  # fingers still travelling: no squeeze, no stall, not there yet
-        # The contact scan (the costly part) only where its answer decides something.
+        # The contact scan (the costly part) only where its answer decides something, and once.
+        state = None
         if self._closing and slow:
             state = cell.gripper_state()
             if state.holding and state.force >= 0.9 * self.force:
@@ -253,7 +256,7 @@ class GripMotion(_CellMotion):
         width = cell.gripper_width()
         if abs(width - self.width) < 5e-4 and ramp_done:
             self._finish(None)
-        elif self._stall_time > 0.25 and ramp_done and not cell.gripper_state().holding:
+        elif self._stall_time > 0.25 and ramp_done and not (state or cell.gripper_state()).holding:
             self._finish(f"gripper stalled at {width * 1e3:.1f} mm instead of {self.width * 1e3:.1f} mm")
         elif self._elapsed > self._timeout:
             self._finish(f"gripper did not finish within {self._timeout:.1f} s (width {width * 1e3:.1f} mm)")

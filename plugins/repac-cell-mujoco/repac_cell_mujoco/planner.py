@@ -135,13 +135,20 @@ class Planner:
     def _knot(self, line: _Line, t: float, knots: list[np.ndarray], step: np.ndarray) -> IKResult:
         """IK of the line at ``t`` from predicted seeds: the last knot moved on by its joint rates
         (``step``), then the straight extrapolation of the last two knots, then the last knot.
-        The first solution near the last knot wins, else the last seed's result."""
+        The first solution near the last knot wins, else the result from the last knot. A seed
+        equal to one tried already is not solved again (the first knot has no extrapolation)."""
         last = knots[-1]
-        for seed in (last + step, 2 * last - knots[-2] if len(knots) > 1 else last):
-            result = self.kinematics.solve(*line.at(t), seed)
-            if result.converged and np.abs(result.q - last).max() <= _MAX_KNOT_JUMP:
-                return result
-        return self.kinematics.solve(*line.at(t), last)
+        position, quat = line.at(t)
+        seeds = (last + step, 2 * last - knots[-2], last) if len(knots) > 1 else (last + step, last)
+        tried: dict[bytes, IKResult] = {}
+        for seed in seeds:
+            key = seed.tobytes()
+            result = tried.get(key)
+            if result is None:
+                result = tried[key] = self.kinematics.solve(position, quat, seed)
+                if result.converged and np.abs(result.q - last).max() <= _MAX_KNOT_JUMP:
+                    return result
+        return result
 
     def _follows(self, knots: np.ndarray, rates: np.ndarray, line: _Line) -> bool:
         """Whether the spline's TCP is on the line at every segment's midpoint, within the tolerances."""
@@ -217,7 +224,7 @@ class Planner:
 
     def _tcp_path_length_rate(self, path: JointPath) -> float:
         """Largest |dp/ds| of the TCP along a joint-space line (sampled)."""
-        qs = path.q0 + _RATE_SAMPLES[:, None] * (path.q1 - path.q0)  # path.eval(s)[0], all s at once
+        qs = path.eval_many(_RATE_SAMPLES)[0]
         points = self.kinematics.positions(qs)
         chords = points[1:] - points[:-1]
         steps = np.sqrt((chords * chords).sum(axis=1))

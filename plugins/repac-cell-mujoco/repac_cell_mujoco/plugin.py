@@ -12,6 +12,10 @@ from repac_core import hookimpl
 
 ROBOT_NAME = "mujoco_cell"
 
+#: What the cell can do (its ``RobotInfo.capabilities``), known before it is built: the
+#: marketplace checks skills against the factory's copy.
+CAPABILITIES = frozenset({"joint_motion", "cartesian_motion", "gripper", "rgbd_camera"})
+
 
 def _factory(config: dict[str, Any]) -> Any:
     from .cell import MujocoCell
@@ -19,8 +23,7 @@ def _factory(config: dict[str, Any]) -> Any:
     return MujocoCell(config)
 
 
-#: What the cell can do, known before it is built (the marketplace checks skills against it).
-_factory.capabilities = frozenset({"joint_motion", "cartesian_motion", "gripper", "rgbd_camera"})
+_factory.capabilities = CAPABILITIES
 
 
 @hookimpl

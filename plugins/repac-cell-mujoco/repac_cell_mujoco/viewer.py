@@ -55,7 +55,7 @@ class FrameClock:
 
     def keep_pace(self, now: float) -> None:
         """Sleep while the simulation is ahead of ``pace`` x real time."""
-        if not self.pace or self.pace <= 0:
+        if self.pace <= 0:
             return
         ahead = (now - self._sim0) / self.pace - (time.perf_counter() - self._wall0)
         if ahead > 0:
