@@ -30,6 +30,8 @@ def code(text: str, tags: tuple[str, ...] = ()):
 
 
 def write(name: str, cells: list) -> Path:
+    for number, cell in enumerate(cells):
+        cell.id = f"cell-{number:02d}"  # stable ids: a rebuild changes only what the sources changed
     nb = new_notebook(cells=cells)
     nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
     nb.metadata["language_info"] = {"name": "python"}

@@ -14,7 +14,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from repac_core import SkillsManager
 from repac_core.app import Application
-from repac_dashboard import Dashboard, SkillsView, render_on_one_thread, show_frame
+from repac_dashboard import Dashboard, SkillsView, show_frame
 
 manager = SkillsManager()
 report = manager.load()          # every installed plugin registers its skills, robots, planners

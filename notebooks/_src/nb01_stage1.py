@@ -36,7 +36,7 @@ The robot is a plugin too (`repac-cell-mujoco` registers `mujoco_cell`). The ove
 the table: three parts trays, the buffer storage, the baseplate and loose bricks.
 """),
         code('''
-cell = render_on_one_thread(manager.make_robot("mujoco_cell", {"data_dir": str(LEGO)}))
+cell = manager.make_robot("mujoco_cell", {"data_dir": str(LEGO)})
 app = Application(manager=manager, robot=cell)     # stage 1: no [components] at all
 print("services:", app.services or "none (stage 1)")
 _ = cell.run(cell.move_joints(cell.camera_clear, 1.0))   # arm out of the camera's view for a picture
@@ -79,6 +79,7 @@ import time
 from repac_cell_mujoco import demo, products
 from repac_cell_mujoco.routines import placement_error
 
+TOLERANCE_MM, TOLERANCE_DEG = demo.POSITION_TOLERANCE * 1e3, demo.ROTATION_TOLERANCE   # 1.5 mm, 3 degrees
 stage1 = demo.prepare(manager, list(PLANS), LEGO)
 rows, wall = [], time.perf_counter()
 for name, plan in stage1.plans.items():
@@ -92,13 +93,13 @@ for name, plan in stage1.plans.items():
 print(f"simulated {cell.time:.1f} s in {time.perf_counter() - wall:.1f} s wall")
 for row in rows:
     print("{:8} #{} {:8} {:10} {:7} {:7.3f} mm {:6.3f} deg".format(*row))
-assert all(r[5] <= 1.5 and r[6] <= 3.0 for r in rows), "a brick is off"'''),
+assert all(r[5] <= TOLERANCE_MM and r[6] <= TOLERANCE_DEG for r in rows), "a brick is off"'''),
         code('''
 labels = [f"{r[0]} #{r[1]}" for r in rows]
 fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 3.5))
-a1.bar(labels, [r[5] for r in rows], color="tab:blue"); a1.axhline(1.5, color="r", ls="--", label="tolerance 1.5 mm")
+a1.bar(labels, [r[5] for r in rows], color="tab:blue"); a1.axhline(TOLERANCE_MM, color="r", ls="--", label=f"tolerance {TOLERANCE_MM:g} mm")
 a1.set_ylabel("position error (mm)"); a1.set_yscale("log"); a1.legend(); a1.tick_params(axis="x", rotation=60)
-a2.bar(labels, [r[6] for r in rows], color="tab:green"); a2.axhline(3.0, color="r", ls="--", label="tolerance 3 deg")
+a2.bar(labels, [r[6] for r in rows], color="tab:green"); a2.axhline(TOLERANCE_DEG, color="r", ls="--", label=f"tolerance {TOLERANCE_DEG:g} deg")
 a2.set_ylabel("rotation error (deg)"); a2.set_yscale("log"); a2.legend(); a2.tick_params(axis="x", rotation=60)
 fig.suptitle("Stage 1: placement errors measured in the simulation"); fig.tight_layout(); plt.show()'''),
         code('''

@@ -27,7 +27,7 @@ No skill and no core code changes; the stage-1 primitives are reused inside the 
         code(SETUP),
         code('''
 import tempfile
-from repac_skills_lego.stage2 import Stage2, make_application
+from repac_skills_lego.stage2 import POSITION_TOLERANCE, ROTATION_TOLERANCE, Stage2, make_application
 from repac_skills_lego.products import load_data
 from repac_skills_lego import products as product_data
 from repac_skills_lego.geometry import centre_on
@@ -36,7 +36,6 @@ from repac_cell_mujoco.routines import placement_error
 data = load_data(LEGO)
 state = Path(tempfile.mkdtemp(prefix="repac-nb-")) / "repac-state.sqlite"   # a new blackboard file
 app, cell = make_application(manager, state, data)          # stage 2: [components.blackboard] switched on
-render_on_one_thread(cell)
 board = app.services["blackboard"].board
 print("stage", app.config.stage, "services:", ", ".join(app.services), "| blackboard file:", state)'''),
         md("""
@@ -95,13 +94,13 @@ for plan in plans:
     print(f"{plan.name}: {task.status} in {task.finished - task.started:.1f} s wall")
 for r in runs:
     print("{:7} #{} {:8} from {:13} to {:21} {:6.3f} mm {:6.3f} deg".format(*r))
-assert all(r[5] <= 1.5 and r[6] <= 3.0 for r in runs)
+assert all(r[5] <= POSITION_TOLERANCE * 1e3 and r[6] <= ROTATION_TOLERANCE for r in runs)
 changed = [o.id for o in board if before.get(o.id) != o]
 print(f"the skills changed {len(changed)} objects on the blackboard:", ", ".join(changed))'''),
         code('''
 fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 3.5))
 labels = [f"{r[0]} #{r[1]}\\n{r[2]}" for r in runs]
-a1.bar(labels, [r[5] for r in runs]); a1.axhline(1.5, color="r", ls="--", label="tolerance 1.5 mm")
+a1.bar(labels, [r[5] for r in runs]); a1.axhline(POSITION_TOLERANCE * 1e3, color="r", ls="--", label=f"tolerance {POSITION_TOLERANCE * 1e3:g} mm")
 a1.set_yscale("log"); a1.set_ylabel("position error (mm)"); a1.legend()
 slots = board.query("storage_slot")
 a2.bar(["filled", "empty"], [sum(s.get("holds") is not None for s in slots), sum(s.get("holds") is None for s in slots)],

@@ -34,15 +34,14 @@ from repac_skills_lego.products import load_data
 
 data = load_data(LEGO)
 files = s3.stage3_files(data)
-cell = render_on_one_thread(manager.make_robot("mujoco_cell", {"data_dir": str(LEGO)}))
+cell = manager.make_robot("mujoco_cell", {"data_dir": str(LEGO)})
 scene = s3.set_up_scene(cell, data, seed=0, filled=2, extra=1)       # the world (the robot does not know it)
 state = Path(tempfile.mkdtemp(prefix="repac-nb3-")) / "repac-stage3.sqlite"
 app = s3.make_application(manager, cell, data, state)
 board, kb = app.services["blackboard"].board, app.services["knowledge_base"]
-stored = {slot: (b, cell.bricks[b].brick_type, cell.bricks[b].colour) for slot, b in scene.prefilled.items()}
-s3.seed_board(board, data, stored)      # what the robot knows beforehand: slots, stored bricks, no loose brick
+s3.seed_board(board, data, scene.stored(cell))      # what the robot knows beforehand: slots, stored bricks, no loose brick
 print(f"stage {app.config.stage}: {', '.join(app.services)}; {len(scene.dropped)} bricks dropped in the working area, "
-      f"{len(scene.prefilled)} of 8 slots filled; the KB holds {len(kb.atoms)} atoms")'''),
+      f"{len(scene.prefilled)} of {scene.slots} slots filled; the KB holds {len(kb.atoms)} atoms")'''),
         md("""
 ## First, look: an action plan of perception skills
 

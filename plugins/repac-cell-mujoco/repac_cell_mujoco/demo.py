@@ -197,16 +197,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
                              "default: stage 2 starts a new ./repac-state.sqlite, stage 3 a new "
                              "./repac-stage3.sqlite")
     parser.add_argument("--fresh", action="store_true", help="stage 2: start the --state file afresh")
-    parser.add_argument("--seed", type=int, default=0, help="stage 3: scene seed (dropped bricks, filled slots)")
-    parser.add_argument("--filled", type=int, default=2, help="stage 3: storage slots filled at the start (default 2)")
-    parser.add_argument("--extra", type=int, default=1,
-                        help="stage 3: bricks dropped beyond what the storage lacks (default 1)")
-    parser.add_argument("--backend", default="fast_downward", help="stage 3: planner backend (default fast_downward)")
-    parser.add_argument("--timeout", type=float, default=60.0, help="stage 3: planner timeout, s (default 60)")
-    parser.add_argument("--attempts", type=int, default=3, help="stage 3: plan-and-run attempts (default 3)")
-    parser.add_argument("--plans", metavar="DIR", help="stage 3: where the PDDL files go (default a temp folder)")
     parser.add_argument("--data-dir", help="folder with the cell's YAML files "
                                            "(default: $REPAC_LEGO_DATA, else the nearest domains/lego)")
+    try:  # the stage-3 options belong to the LEGO plugin; without it stage 3 says so when asked for
+        from repac_skills_lego.options import add_stage3_run_options
+    except ImportError:
+        return
+    add_stage3_run_options(parser.add_argument_group("stage 3 (a mission planned and executed)"))
 
 
 def handler(manager: Any, args: argparse.Namespace) -> int:
@@ -256,10 +253,8 @@ def _stage3(manager: Any, args: argparse.Namespace) -> int:
         from repac_skills_lego.stage3 import DEFAULT_STATE, run_stage3
     except ImportError as error:
         raise RepacError(f"stage 3 needs the repac-skills-lego plugin ({error})") from error
-    state = args.state if args.stage == 3 and args.state else DEFAULT_STATE
-    options = argparse.Namespace(state=state, seed=args.seed, filled=args.filled, extra=args.extra,
-                                 backend=args.backend, timeout=args.timeout, attempts=args.attempts,
-                                 plans=args.plans, data_dir=args.data_dir)
+    options = argparse.Namespace(**vars(args))
+    options.state = args.state if args.stage == 3 and args.state else DEFAULT_STATE
     return run_stage3(manager, options)
 
 

@@ -11,11 +11,11 @@ The core never imports this package.
 """
 
 from .board import BlackboardView, KBView
-from .cellview import CellView, render_on_one_thread, show_frame
+from .cellview import CellView, show_frame
 from .dashboard import Dashboard
 from .dispatch import UiDispatcher
 from .skills import SkillsView
 from .tasks import TaskPanel, plan_text
 
 __all__ = ["BlackboardView", "CellView", "Dashboard", "KBView", "SkillsView", "TaskPanel", "UiDispatcher",
-           "plan_text", "render_on_one_thread", "show_frame"]
+           "plan_text", "show_frame"]

@@ -124,7 +124,7 @@ class KBView:
     def __init__(self, kb: Any, dispatcher: UiDispatcher | None = None) -> None:
         self.kb = kb
         self.ui = dispatcher or UiDispatcher()
-        self.filter = W.Text(placeholder="filter, e.g. slot-filled", description="filter")
+        self.filter = W.Text(placeholder="filter, e.g. location-filled", description="filter")
         self.filter.observe(lambda _c: self.refresh(), names="value")
         self.summary = W.HTML()
         self.atoms = W.HTML(layout=W.Layout(max_height="320px", overflow="auto"))

@@ -6,11 +6,6 @@ from the cell's control cycles (``cell.on_cycle``), at ``fps`` frames per
 simulated second, paced to ``pace`` times real time (0: as fast as the cell
 runs). A ``cell.reset()`` (simulated time back to 0) restarts the frame clock
 and the pacing. The server ends with ``close()`` or when the kernel exits.
-
-:func:`render_on_one_thread` works around the cell's renderer keeping its EGL
-context current on the thread that rendered first: every ``capture`` then runs
-on one thread of its own, whether a skill on the robot's thread or the notebook
-asks for the frame.
 """
 
 from __future__ import annotations
@@ -18,7 +13,6 @@ from __future__ import annotations
 import atexit
 import html
 import threading
-from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import ipywidgets as W
@@ -99,35 +93,6 @@ class CellView:
         with self._lock:
             if self.mirror.server is not None:
                 self.mirror.close()
-
-
-class _Renderer:
-    def __init__(self, cell: Any) -> None:
-        self.cell = cell
-        self.pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="repac-render")
-        self.capture = cell.capture
-
-    def __call__(self, camera: str) -> Any:
-        return self.pool.submit(self.capture, camera).result()
-
-    def close(self) -> None:
-        cameras = getattr(self.cell, "cameras", None)
-        try:
-            if cameras is not None:
-                self.pool.submit(cameras.close).result()
-        except RuntimeError:  # at interpreter exit the pool takes no more work; the process frees the context
-            pass
-        self.pool.shutdown()
-
-
-def render_on_one_thread(cell: Any) -> Any:
-    """Make every ``cell.capture`` run on one rendering thread; returns the cell."""
-    if isinstance(getattr(cell, "capture", None), _Renderer):
-        return cell
-    renderer = _Renderer(cell)
-    cell.capture = renderer
-    atexit.register(renderer.close)
-    return cell
 
 
 def show_frame(cell: Any, camera: str = "overhead", ax: Any = None, title: str | None = None) -> Any:

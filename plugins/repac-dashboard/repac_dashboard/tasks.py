@@ -281,7 +281,8 @@ class TaskPanel:
     def _watch(self, task: Task) -> None:
         last = None
         while True:
-            done = task._done.wait(0.2)
+            task.wait(0.2)
+            done = task.finished is not None  # set as the run ends (the status may be final a moment earlier)
             if task.status != last or done:
                 last = task.status
                 self.ui.call("progress", self._render_status)

@@ -268,7 +268,8 @@ def format_table(runs: Sequence[ProductRun]) -> str:
     return "\n".join(lines)
 
 
-def _remove_state(path: Path) -> None:
+def remove_state(path: Path) -> None:
+    """Delete a blackboard's SQLite file with its journal files (a fresh start)."""
     for suffix in ("", "-wal", "-shm", "-journal"):
         candidate = path.with_name(path.name + suffix)
         if candidate.exists():
@@ -299,7 +300,7 @@ def run_stage2(manager: Any, args: argparse.Namespace) -> int:
         print(f"stage 2: {error}", file=sys.stderr)
         return 2
     if getattr(args, "fresh", False):
-        _remove_state(state)
+        remove_state(state)
     continuing = state.exists()
     try:
         app, cell = make_application(manager, state, data)

@@ -41,17 +41,17 @@ from repac_core.config import parse_config
 from repac_core.task import Progress, TaskStatus
 
 from .geometry import centre_on
+from .options import STAGE3_DEFAULTS, add_stage3_run_options
 from .products import GRIPPER, Stage2Data, load_data
+from .stage2 import ROBOT_NAME, SETTLE, remove_state
 from .world import SUBTYPES
 
-ROBOT_NAME = "mujoco_cell"
 DEFAULT_STATE = "repac-stage3.sqlite"
 STAGE3_FOLDER = "stage3"
 TABLE = "table"
 POSITION_TOLERANCE = 3.0e-3  # m: detection (<= 0.5 mm here) plus placement
 ROTATION_TOLERANCE = 5.0  # deg
 IN_SLOT = 0.010  # m: a brick whose centre is this near a slot's (in x, y) is in the slot
-SETTLE = 0.2  # s simulated before measuring
 
 
 class Stage3Error(RepacError):
@@ -64,6 +64,13 @@ class Scene:
 
     prefilled: dict[str, str]  # slot -> simulated brick stored there at the start
     dropped: list[str]  # simulated bricks dropped into the working area
+    slots: int  # storage slots in the cell
+
+    def stored(self, cell: Any) -> dict[str, tuple[str, str, str]]:
+        """What the robot is told of the stored bricks: slot -> (brick id, brick type, colour),
+        as :func:`seed_board` takes it."""
+        return {slot: (brick, cell.bricks[brick].brick_type, cell.bricks[brick].colour)
+                for slot, brick in self.prefilled.items()}
 
 
 @dataclass(frozen=True)
@@ -116,9 +123,9 @@ def set_up_scene(cell: Any, data: Stage2Data, seed: int, filled: int, extra: int
     more of random types, taken from the cell's bricks (loose ones, then those in
     the trays); the rest stay in their trays, outside the working area.
     """
-    from repac_cell_mujoco.layout import resting_pose
+    from repac_cell_mujoco.layout import resting_pose, storage_locations
 
-    slots = _storage(data)
+    slots = storage_locations(cell.data)
     if not 0 <= filled <= len(slots):
         raise Stage3Error(f"--filled must be between 0 and {len(slots)} (the storage has {len(slots)} slots)")
     if extra < 0:
@@ -148,7 +155,7 @@ def set_up_scene(cell: Any, data: Stage2Data, seed: int, filled: int, extra: int
     if dropped:
         cell.scatter_bricks(dropped, seed=seed, region=dict(data.layout["loose"]["region"]))
     cell.settle(0.2)
-    return Scene(prefilled, dropped)
+    return Scene(prefilled, dropped, len(slots))
 
 
 # -- what the robot knows beforehand (layout data only) --------------------------------------------
@@ -196,13 +203,14 @@ def make_application(manager: Any, cell: Any, data: Stage2Data, state: str | Pat
 # -- the check in the simulation ---------------------------------------------------------------------
 def check_storage(cell: Any, data: Stage2Data, scene: Scene) -> list[SlotCheck]:
     """Every storage slot against the simulated bricks (ground truth, outside the skills)."""
+    from repac_cell_mujoco.layout import storage_locations
     from repac_cell_mujoco.routines import placement_error
 
     out = []
-    for slot in _storage(data):
-        inside = tuple(n for n in cell.brick_names()
-                       if math.dist(cell.brick_pose(n)[:2], slot.pose[:2]) <= IN_SLOT
-                       and abs(cell.brick_pose(n)[2] - slot.pose[2]) < 0.02)
+    poses = {n: cell.brick_pose(n) for n in cell.brick_names()}
+    for slot in storage_locations(cell.data):
+        inside = tuple(n for n, pose in poses.items()
+                       if math.dist(pose[:2], slot.pose[:2]) <= IN_SLOT and abs(pose[2] - slot.pose[2]) < 0.02)
         error = angle = float("nan")
         kind = None
         if len(inside) == 1:
@@ -297,38 +305,29 @@ def run(app: Application, cell: Any, data: Stage2Data, scene: Scene, out: Callab
     return result
 
 
-def _remove_state(path: Path) -> None:
-    for suffix in ("", "-wal", "-shm", "-journal"):
-        candidate = path.with_name(path.name + suffix)
-        if candidate.exists():
-            candidate.unlink()
-
-
 def run_stage3(manager: Any, args: argparse.Namespace,
                before_mission: Callable[[Application], None] | None = None) -> int:
     """The stage-3 demo; returns the exit status (0: every slot filled with a brick of its type)."""
     out = getattr(args, "out", None) or (lambda text: print(text, flush=True))
-    seed, filled, extra = int(getattr(args, "seed", 0)), int(getattr(args, "filled", 2)), int(getattr(args, "extra", 1))
+    option = {key: getattr(args, key, default) for key, default in STAGE3_DEFAULTS.items()}
+    seed, filled, extra = int(option["seed"]), int(option["filled"]), int(option["extra"])
     state = Path(getattr(args, "state", None) or DEFAULT_STATE)
     try:
         data = load_data(getattr(args, "data_dir", None))
-        _remove_state(state)  # the scene is new every run: so is what the robot knows of it
+        remove_state(state)  # the scene is new every run: so is what the robot knows of it
         cell = manager.make_robot(ROBOT_NAME, {"data_dir": str(data.folder)})
         scene = set_up_scene(cell, data, seed, filled, extra)
-        app = make_application(manager, cell, data, state,
-                               backend=getattr(args, "backend", None) or "fast_downward",
-                               timeout=float(getattr(args, "timeout", 60.0)),
-                               attempts=int(getattr(args, "attempts", 3)), workdir=getattr(args, "plans", None))
+        app = make_application(manager, cell, data, state, backend=option["backend"] or STAGE3_DEFAULTS["backend"],
+                               timeout=float(option["timeout"]), attempts=int(option["attempts"]),
+                               workdir=option["plans"])
     except (RepacError, FileNotFoundError, ValueError) as error:
         print(f"stage 3: {error}", file=sys.stderr)
         return 2
     try:
         board = app.services["blackboard"].board
-        stored = {slot: (brick, cell.bricks[brick].brick_type, cell.bricks[brick].colour)
-                  for slot, brick in scene.prefilled.items()}
-        seed_board(board, data, stored)
+        seed_board(board, data, scene.stored(cell))
         out(f"stage 3 on the simulated LEGO cell (seed {seed}): {len(scene.dropped)} brick(s) dropped into the "
-            f"working area, {len(scene.prefilled)} of {len(_storage(data))} storage slots filled; "
+            f"working area, {len(scene.prefilled)} of {scene.slots} storage slots filled; "
             f"blackboard {state} (new)")
         try:
             result = run(app, cell, data, scene, out, before_mission)
@@ -348,19 +347,11 @@ def run_stage3(manager: Any, args: argparse.Namespace,
     return 0 if result.ok else 1
 
 
-def configure(parser: argparse.ArgumentParser, state_option: bool = True) -> None:
-    """The command-line options of the stage-3 run (for ``repac demo --stage 3`` too)."""
-    if state_option:
-        parser.add_argument("--state", metavar="PATH", default=DEFAULT_STATE,
-                            help=f"blackboard file (SQLite; default ./{DEFAULT_STATE}, made afresh every run)")
-    parser.add_argument("--seed", type=int, default=0, help="scene seed: dropped bricks and filled slots (default 0)")
-    parser.add_argument("--filled", type=int, default=2, help="storage slots filled at the start (default 2 of 8)")
-    parser.add_argument("--extra", type=int, default=1,
-                        help="bricks dropped beyond what the storage lacks (default 1)")
-    parser.add_argument("--backend", default="fast_downward", help="planner backend (default fast_downward)")
-    parser.add_argument("--timeout", type=float, default=60.0, help="planner timeout, s (default 60)")
-    parser.add_argument("--attempts", type=int, default=3, help="plan-and-run attempts of the mission (default 3)")
-    parser.add_argument("--plans", metavar="DIR", help="where the PDDL files are written (default a new temp folder)")
+def configure(parser: argparse.ArgumentParser) -> None:
+    """The command-line options of ``python -m repac_skills_lego.stage3``."""
+    parser.add_argument("--state", metavar="PATH", default=DEFAULT_STATE,
+                        help=f"blackboard file (SQLite; default ./{DEFAULT_STATE}, made afresh every run)")
+    add_stage3_run_options(parser)
     parser.add_argument("--data-dir", help="the cell's data folder (default: $REPAC_LEGO_DATA, else the nearest "
                                            "domains/lego)")
 

@@ -77,7 +77,7 @@ def test_a_skill_whose_precondition_does_not_hold_is_refused_naming_the_literal(
     app = make_application(stage3_manager, cell, data, tmp_path / "bb.sqlite", workdir=tmp_path / "plans")
     board = app.services["blackboard"].board
     (slot, brick), = scene.prefilled.items()
-    seed_board(board, data, {slot: (brick, cell.bricks[brick].brick_type, cell.bricks[brick].colour)})
+    seed_board(board, data, scene.stored(cell))
     joints, before = cell.joint_positions(), board.to_json()
     task = app.run(app.parse_plan({"steps": [{"skill": "pick_brick", "parameters": {
         "brick": brick, "location": "table", "gripper": "gripper"}}]}), timeout=30)
