@@ -1,4 +1,5 @@
-"""Timing helpers and a no-op skill shared by the benchmarks in this folder (not a benchmark itself)."""
+"""Timing helpers, a no-op skill and the lego refill world's blackboard layout (``LegoLayout``)
+shared by the benchmarks in this folder (not a benchmark itself)."""
 
 from __future__ import annotations
 

@@ -16,7 +16,7 @@ KB on the 10,000 objects), and at the end a check that the incrementally kept KB
 equals one derived afresh from the blackboard (atoms and objects), so that the
 throughput is that of a correct KB. No targets are set in issue 5: figures only.
 
-    /root/dev/bin/python bench/bench_kb_sync.py
+    python bench/bench_kb_sync.py
 """
 
 from __future__ import annotations
@@ -184,14 +184,14 @@ def main() -> None:
     applied = kb.changes_applied
     print(f"\n  changes through the blackboard, one per transaction, best of {REPEAT} runs, GC off while timed")
     print(f"  {'':<36} {'with the KB subscribed':>28} | {'no subscriber (baseline)':>28} | ratio")
-    for label, stream, units, seed in (
-            ("(a) brick moves (location + pose)", world.moves, 20_000, 1),
+    runs = (("(a) brick moves (location + pose)", world.moves, 20_000, 1),
             ("(b) brick removes/adds", world.brick_adds_removes, 2_000, 2),
             ("(b) storage-slot removes/adds", world.slot_adds_removes, 1_000, 3),
-            ("(c) brick-type changes (fits pairs)", world.type_changes, 1_000, 4)):
+            ("(c) brick-type changes (fits pairs)", world.type_changes, 1_000, 4))
+    for label, stream, units, seed in runs:
         throughput(label, stream, units, synced, plain, layout, seed)
     changes = kb.changes_applied - applied
-    expected = REPEAT * (20_000 + 2_000 + 1_000 + 1_000)
+    expected = REPEAT * sum(units for _, _, units, _ in runs)
 
     start = time.perf_counter()
     fresh = KnowledgeBase(domain, symbols, synced)

@@ -18,7 +18,7 @@ see ``_timing.LegoLayout``). Measured in one run, interleaved:
 - **direct**: the same backend's command line on the same two files (the domain
   and the problem repac wrote): ``FastDownward().command(...)``, i.e.
   ``python fast-downward.py --alias lama-first domain problem``; for pyperplan
-  ``python -m pyperplan -s gbf -H hff domain problem``.
+  ``Pyperplan().command(...)``, i.e. ``python -m pyperplan -s gbf -H hff domain problem``.
 
 Encodings: the typed one in ``domains/lego/planning`` (Fast Downward for every N,
 pyperplan up to N = 40 with a time cap), and a naive one written below with its
@@ -31,7 +31,7 @@ N = 80 and under 3 s at N = 160 (Fast Downward lama-first). Wall times include
 Python start-up and Fast Downward's translator; "cpu" is the planner
 subprocesses' user+sys time (less sensitive to a shared machine than wall time).
 
-    /root/dev/bin/python bench/bench_planning.py [--repeat 3] [--quick]
+    python bench/bench_planning.py [--repeat 3] [--quick]
 """
 
 from __future__ import annotations
@@ -76,11 +76,12 @@ def _skill(description: SkillDescription) -> type:
                 {"description": description})
 
 
-def _from_action(domain, name: str) -> SkillDescription:
-    """A description whose objects, preconditions and effects are those of the domain's action."""
+def _from_action(domain, name: str, objects: tuple[tuple[str, str], ...] | None = None) -> SkillDescription:
+    """A description whose preconditions and effects are those of the domain's action, and whose
+    objects are ``objects`` ((name, blackboard type) pairs), by default the action's parameters."""
     action = domain.actions[name]
     return SkillDescription(name, f"description-only skill for the action {name}",
-                            objects=tuple(ObjectSpec(v, t) for v, t in action.parameters),
+                            objects=tuple(ObjectSpec(v, t) for v, t in objects or action.parameters),
                             preconditions=tuple(map(str, action.preconditions)),
                             effects=tuple(map(str, action.effects)))
 
@@ -169,14 +170,7 @@ predicates:
 """
 
 
-def _naive_skill(name: str, objects: tuple[tuple[str, str], ...], domain) -> type:
-    """A description-only skill with the naive action's preconditions and effects."""
-    action = domain.actions[name]
-    return _skill(SkillDescription(
-        name, f"naive encoding: {name}", objects=tuple(ObjectSpec(o, t) for o, t in objects),
-        preconditions=tuple(map(str, action.preconditions)), effects=tuple(map(str, action.effects))))
-
-
+#: the naive skills' objects: the blackboard's types, which the naive actions' parameters are not
 NAIVE_OBJECTS = {
     "pick_brick": (("brick", "brick"), ("location", "location"), ("gripper", "gripper")),
     "take_brick": (("brick", "brick"), ("location", "location"), ("gripper", "gripper")),
@@ -274,11 +268,9 @@ class Setup:
             if self.backend_name == "fast_downward":
                 command = self.planner.backend().command(domain_file, problem_file, Path(work) / "plan")
             else:  # pyperplan writes PROBLEM.soln beside the problem: use a copy, as the backend does
-                backend = self.planner.backend()
                 copy = Path(work) / problem_file.name
                 copy.write_text(problem_file.read_text())
-                command = [sys.executable, "-m", "pyperplan", "-s", backend.search, "-H", backend.heuristic,
-                           str(domain_file), str(copy)]
+                command = self.planner.backend().command(domain_file, copy)
             cpu = _children_cpu()
             start = time.perf_counter()
             result = subprocess.run(command, cwd=work, capture_output=True, text=True, timeout=CAP)
@@ -383,7 +375,8 @@ def main() -> None:
     (tmp / "naive.pddl").write_text(NAIVE_DOMAIN)
     (tmp / "naive.yaml").write_text(NAIVE_SYMBOLS)
     naive_domain = Domain.read(tmp / "naive.pddl")
-    naive_manager = _manager(*(_naive_skill(name, objects, naive_domain) for name, objects in NAIVE_OBJECTS.items()))
+    naive_manager = _manager(*(_skill(_from_action(naive_domain, name, objects))
+                               for name, objects in NAIVE_OBJECTS.items()))
     print(f"bench_planning: refill missions, {len(BRICK_TYPES)} brick types, median of {args.repeat} interleaved "
           f"pairs; {os.cpu_count()} CPUs, load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     print(f"  domain {PLANNING.relative_to(ROOT)}/domain.pddl ({_git_state(PLANNING)}), goal {layout.goal}")

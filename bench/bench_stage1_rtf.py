@@ -20,14 +20,21 @@ recorded series of 31 pairs the ratio of minima over any 7 consecutive pairs ran
 percentile), over 11 pairs 1.09-1.18x, over 21 pairs 1.12-1.14x. The median of the paired ratios and
 their range are printed beside it, to show the noise. The process is pinned to one CPU (see
 ``pin_to_one_cpu``); the main thread only waits while the controller thread runs the demo.
-Target: overhead <= 1.25x.
+Target: overhead <= 1.25x. ``--profile [N]`` first prints a cProfile of one demo run on the
+robot-controller thread (the N costliest functions by own time, 25 by default): where the time goes beside
+``mj_step``, for finding what to make cheaper.
 
-    MUJOCO_GL=egl python bench/bench_stage1_rtf.py
+    MUJOCO_GL=egl python bench/bench_stage1_rtf.py [--profile [N]]
 """
 
 from __future__ import annotations
 
+import argparse
+import cProfile
 import os
+import pstats
+import sys
+import threading
 import time
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -93,6 +100,25 @@ def at_rest(stage, steps: int) -> float:
     return time.perf_counter() - start
 
 
+def profile_controller(manager: SkillsManager, stage, top: int) -> None:
+    """Print the ``top`` costliest functions of one demo run on the thread that runs the tasks."""
+    profile = cProfile.Profile()
+
+    def start(*_) -> None:  # the first event of each thread started while set: profile the controller's only
+        if threading.current_thread().name == "repac-robot-controller":
+            profile.enable()
+        else:
+            sys.setprofile(None)
+
+    threading.setprofile(start)
+    try:
+        demo_run(manager, stage)
+    finally:
+        threading.setprofile(None)
+    print(f"cProfile of one demo run on the robot-controller thread, the {top} costliest functions:")
+    pstats.Stats(profile).sort_stats("tottime").print_stats(top)
+
+
 def pin_to_one_cpu() -> str:
     """Run every thread of this process on one CPU (Linux): both sides alike, and the controller
     thread is not moved between cores mid-run (unpinned, the demo's best of 21 still swung
@@ -105,11 +131,18 @@ def pin_to_one_cpu() -> str:
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--profile", nargs="?", type=int, const=25, metavar="N",
+                        help="first print a cProfile of one demo run on the robot-controller thread "
+                             "(the N costliest functions, 25 by default)")
+    args = parser.parse_args()
     pinned = pin_to_one_cpu()
     manager = SkillsManager()
     manager.load()
     stage = prepare(manager)
     demo_run(manager, stage)  # warm up (imports, caches)
+    if args.profile:
+        profile_controller(manager, stage, args.profile)
     _, _, recorded = demo_run(manager, stage, RecordingCell)
     log = recorded.log
     steps = sum(n for _, _, n in log)

@@ -122,13 +122,16 @@ class Pyperplan:
         if importlib.util.find_spec("pyperplan") is None:
             raise PlanningError("pyperplan: the package pyperplan is not installed")
 
+    def command(self, domain_file: Path, problem_file: Path) -> list[str]:
+        """pyperplan writes its plan to ``PROBLEM.soln`` beside ``problem_file``."""
+        return [sys.executable, "-m", "pyperplan", "-s", self.search, "-H", self.heuristic,
+                str(domain_file), str(problem_file)]
+
     def solve(self, domain_file: Path, problem_file: Path, timeout: float) -> list[str]:
         with tempfile.TemporaryDirectory(prefix="repac-pyperplan-") as work:
-            problem = Path(work) / problem_file.name
+            problem = Path(work) / problem_file.name  # a copy: the .soln goes beside it, in work
             problem.write_text(problem_file.read_text())
-            command = [sys.executable, "-m", "pyperplan", "-s", self.search, "-H", self.heuristic,
-                       str(domain_file.resolve()), str(problem)]
-            result = _run(command, timeout, Path(work), self.name)
+            result = _run(self.command(domain_file.resolve(), problem), timeout, Path(work), self.name)
             solution = Path(str(problem) + ".soln")
             output = result.stdout + result.stderr
             if solution.exists():
