@@ -7,6 +7,7 @@ Plugins add subcommands (the simulated cell adds ``demo``) through the
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -151,6 +152,7 @@ Handler = Callable[[SkillsManager, argparse.Namespace], int]
 
 def build_parser(manager: SkillsManager) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="repac", description="Skills-based robot applications.")
+    parser.add_argument("--version", action="version", version=f"repac {_version()}")
     commands = parser.add_subparsers(dest="command", required=True)
 
     skills = commands.add_parser("skills", help="list or show the installed skills")
@@ -208,8 +210,29 @@ _NO_PLUGINS = {("market", "search"), ("market", "show"), ("market", "list"), ("m
                ("market", "publish"), ("skill", "new")}
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("repac")
+    except PackageNotFoundError:  # run from a checkout that was never installed
+        return "unknown (not installed)"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     words = tuple(sys.argv[1:] if argv is None else argv)[:2]
+    if words[:1] == ("--version",):  # answered before any plugin loads
+        print(f"repac {_version()}")
+        return 0
+    try:
+        return _main(argv, words)
+    except BrokenPipeError:  # `repac ... | head` closed our stdout: not an error of ours
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # so that the interpreter's final flush stays quiet
+        return 0
+
+
+def _main(argv: Sequence[str] | None, words: tuple[str, ...]) -> int:
     manager = SkillsManager(installed=words not in _NO_PLUGINS)
     manager.load()
     parser = build_parser(manager)
