@@ -2,13 +2,29 @@
 
 ``MujocoCell`` implements :class:`repac_core.robot.Robot`; the plugin module
 registers it as the robot ``mujoco_cell``.
+
+MuJoCo and dm_control are imported on first use of ``MujocoCell``, ``create`` or the grasp
+helpers, so that
+registering the plugin at every ``repac`` start stays cheap.
 """
 
 from __future__ import annotations
 
-from .cell import MujocoCell, create
+from typing import Any
+
 from .data import CellData, load_cell_data
 from .errors import RobotError
-from .grasp import grasp_pose, place_pose
 
 __all__ = ["MujocoCell", "create", "CellData", "load_cell_data", "RobotError", "grasp_pose", "place_pose"]
+
+
+def __getattr__(name: str) -> Any:
+    if name in ("MujocoCell", "create"):
+        from . import cell
+
+        return getattr(cell, name)
+    if name in ("grasp_pose", "place_pose"):
+        from . import grasp
+
+        return getattr(grasp, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

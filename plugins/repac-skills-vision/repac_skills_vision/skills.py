@@ -11,11 +11,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from repac_core import Param, PrimitiveSkill, RepacError, Skill, SkillDescription
 
-from .detector import BrickDetector, DetectionResult, Region
+if TYPE_CHECKING:  # numpy and scipy load when a detector is built, not when the plugin registers
+    from .detector import DetectionResult, Region
 
 #: Object type and marker of detected bricks on the blackboard.
 BRICK = "brick"
@@ -74,6 +75,8 @@ class DetectBricks(PrimitiveSkill):
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
+        from .detector import BrickDetector
+
         self.detector = BrickDetector()
         self.detection: DetectionResult | None = None
 
