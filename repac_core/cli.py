@@ -18,6 +18,7 @@ from .config import load_config
 from .errors import RepacError
 from .manager import SkillsManager
 from .plan import load_plan
+from .plan_cli import add_plan_command
 from .plugins import call_each
 from .reuse import format_reuse, reuse_report
 from .showing import format_description
@@ -189,6 +190,7 @@ def build_parser(manager: SkillsManager) -> argparse.ArgumentParser:
     check.add_argument("domain", help="the PDDL domain file")
     check.set_defaults(handler=_domain_check)
 
+    add_plan_command(commands)
     _add_market_commands(commands)
 
     def register(name: str, help: str, configure: Callable[[argparse.ArgumentParser], Any],

@@ -1,0 +1,25 @@
+; A gripper-like domain (after the IPC-1998 gripper domain): a robot with two
+; grippers carries balls between rooms. STRIPS with typing, so both backends plan it.
+(define (domain gripper)
+  (:requirements :strips :typing)
+  (:types room ball gripper - object)
+  (:predicates
+    (at-robby ?r - room)
+    (at ?b - ball ?r - room)
+    (free ?g - gripper)
+    (carry ?b - ball ?g - gripper))
+
+  (:action move
+    :parameters (?from ?to - room)
+    :precondition (at-robby ?from)
+    :effect (and (at-robby ?to) (not (at-robby ?from))))
+
+  (:action pick
+    :parameters (?b - ball ?r - room ?g - gripper)
+    :precondition (and (at ?b ?r) (at-robby ?r) (free ?g))
+    :effect (and (carry ?b ?g) (not (at ?b ?r)) (not (free ?g))))
+
+  (:action drop
+    :parameters (?b - ball ?r - room ?g - gripper)
+    :precondition (and (carry ?b ?g) (at-robby ?r))
+    :effect (and (at ?b ?r) (free ?g) (not (carry ?b ?g)))))
