@@ -22,6 +22,7 @@ derived predicates, ``either`` types. Malformed PDDL is reported the same way.
 
 from __future__ import annotations
 
+import itertools
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -201,6 +202,10 @@ def _semantic_error(error: Exception, text: str, source: str) -> PDDLError:
         what = {"UndefinedPredicate": "unknown predicate", "UndefinedConstant": "unknown object",
                 "UndefinedVariable": "undeclared variable", "UndefinedSort": "unknown type"}.get(kind, "unknown name")
         return PDDLError(source, f"{what} {token!r}", _first_use(text, token), token)
+    duplicate = re.search(r'Duplicate definition of element "([^"]+)"', message)
+    if duplicate:
+        token = duplicate.group(1)
+        return PDDLError(source, f"{token!r} is declared twice", _first_use(text, token, nth=2), token)
     arity = re.search(r"applying element ([^\s/]+)/(\d+)", message)
     if arity:
         token, wanted = arity.group(1), int(arity.group(2))
@@ -216,9 +221,11 @@ def _line_of(text: str, offset: int) -> int:
     return text.count("\n", 0, offset) + 1
 
 
-def _first_use(text: str, token: str) -> int | None:
+def _first_use(text: str, token: str, nth: int = 1) -> int | None:
+    """The line of the ``nth`` whole-word use of ``token`` (outside comments)."""
     clean = _strip_comments(text)
-    match = re.search(rf"(?<![\w?-]){re.escape(token)}(?![\w-])", clean, flags=re.I)
+    uses = re.finditer(rf"(?<![\w?-]){re.escape(token)}(?![\w-])", clean, flags=re.I)
+    match = next(itertools.islice(uses, nth - 1, None), None)
     return _line_of(clean, match.start()) if match else None
 
 
@@ -269,7 +276,15 @@ def _term(term) -> str:
 
 def formula(node, source: str = "<pddl>") -> Formula:
     """A tarski formula as the nested tuples described in the module docstring."""
-    from tarski.syntax import Atom, CompoundFormula, Connective, Contradiction, QuantifiedFormula, Quantifier, Tautology
+    from tarski.syntax import (
+        Atom,
+        CompoundFormula,
+        Connective,
+        Contradiction,
+        QuantifiedFormula,
+        Quantifier,
+        Tautology,
+    )
 
     if node is None or isinstance(node, Tautology):
         return TRUE
