@@ -109,10 +109,38 @@ def _mission(manager: SkillsManager, args: argparse.Namespace) -> int:
     return 0 if report.achieved else 1
 
 
+def _subtypes(args: argparse.Namespace) -> dict[str, str]:
+    """The type hierarchy: the blackboard's ``subtypes`` of ``--config``, then each ``--subtype``."""
+    subtypes: dict[str, str] = {}
+    if args.config:
+        found = load_config(args.config).components.get("blackboard", {}).get("subtypes", {})
+        if not isinstance(found, dict):
+            raise RepacError(f"{args.config}: components.blackboard.subtypes: must be a table of child = parent")
+        subtypes.update({str(k): str(v) for k, v in found.items()})
+    for pair in args.subtype:
+        child, sep, parent = pair.partition("=")
+        if not sep or not child or not parent:
+            raise RepacError(f"--subtype: expected CHILD=PARENT, got {pair!r}")
+        subtypes[child] = parent
+    return subtypes
+
+
+def _narrowing(pairs: list[str]) -> dict[str, dict[str, str]]:
+    narrow: dict[str, dict[str, str]] = {}
+    for pair in pairs:
+        target, sep, type_name = pair.partition("=")
+        skill, dot, name = target.partition(".")
+        if not sep or not dot or not (skill and name and type_name):
+            raise RepacError(f"--narrow: expected SKILL.OBJECT=TYPE, got {pair!r}")
+        narrow.setdefault(skill, {})[name] = type_name
+    return narrow
+
+
 def _domain_generate(manager: SkillsManager, args: argparse.Namespace) -> int:
     from .domain_tools import generate_domain
 
-    text = generate_domain((manager.describe(n) for n in manager.skills), args.name)
+    text = generate_domain((manager.describe(n) for n in manager.skills), args.name,
+                           subtypes=_subtypes(args), narrow=_narrowing(args.narrow))
     if args.output:
         Path(args.output).write_text(text, encoding="utf-8")
         print(f"wrote {args.output}")
@@ -123,11 +151,11 @@ def _domain_generate(manager: SkillsManager, args: argparse.Namespace) -> int:
 
 def _domain_check(manager: SkillsManager, args: argparse.Namespace) -> int:
     from .domain_tools import check_domain, skills_outside
-    from .pddl import Domain
+    from .pddl_model import read_domain
 
-    domain = Domain.read(args.domain)
+    domain = read_domain(args.domain)
     descriptions = [manager.describe(n) for n in manager.skills]
-    problems = check_domain(domain, descriptions)
+    problems = check_domain(domain, descriptions, _subtypes(args))
     for problem in problems:
         print(problem)
     outside = skills_outside(domain, descriptions)
@@ -135,6 +163,44 @@ def _domain_check(manager: SkillsManager, args: argparse.Namespace) -> int:
         print(f"note: planning skills that are no action of this domain: {', '.join(outside)}")
     print(f"{args.domain}: {len(problems)} mismatch(es) with the installed skills")
     return 1 if problems else 0
+
+
+def _domain_diff(manager: SkillsManager, args: argparse.Namespace) -> int:
+    from .domain_diff import diff_domains
+    from .pddl_model import read_domain
+
+    differences = diff_domains(read_domain(args.a), read_domain(args.b), ("A", "B"))
+    for line in differences:
+        print(line)
+    verdict = f"{len(differences)} difference(s)" if differences else "equivalent"
+    print(f"A = {args.a}, B = {args.b}: {verdict}")
+    return 1 if differences else 0
+
+
+def _add_domain_commands(commands: Any) -> None:
+    domain = commands.add_parser("domain", help="PDDL domains and the skills' descriptions")
+    domain_commands = domain.add_subparsers(dest="domain_command", required=True)
+    hierarchy = argparse.ArgumentParser(add_help=False)
+    hierarchy.add_argument("--config", help="an application configuration: its blackboard subtypes are the "
+                                            "type hierarchy")
+    hierarchy.add_argument("--subtype", action="append", default=[], metavar="CHILD=PARENT",
+                           help="one more child type -> parent type (repeatable)")
+    generate = domain_commands.add_parser("generate", parents=[hierarchy],
+                                          help="write a domain from the installed skills")
+    generate.add_argument("--output", "-o", help="file to write (default: print)")
+    generate.add_argument("--name", default="repac-skills", help="the domain's name")
+    generate.add_argument("--narrow", action="append", default=[], metavar="SKILL.OBJECT=TYPE",
+                          help="plan with a parameter narrower than the skill's object type (repeatable)")
+    generate.set_defaults(handler=_domain_generate)
+    check = domain_commands.add_parser("check", parents=[hierarchy],
+                                       help="list mismatches between a domain and the skills")
+    check.add_argument("domain", help="the PDDL domain file")
+    check.set_defaults(handler=_domain_check)
+    diff = domain_commands.add_parser("diff", help="every semantic difference between two domains "
+                                                   "(exit 0: equivalent, 1: they differ)")
+    diff.add_argument("a", help="the first PDDL domain file (A)")
+    diff.add_argument("b", help="the second PDDL domain file (B)")
+    diff.set_defaults(handler=_domain_diff)
 
 
 def _add_market_commands(commands: Any) -> None:
@@ -180,16 +246,7 @@ def build_parser(manager: SkillsManager) -> argparse.ArgumentParser:
     mission.add_argument("--backend", help="planner backend (default: the configured one)")
     mission.set_defaults(handler=_mission)
 
-    domain = commands.add_parser("domain", help="PDDL domains and the skills' descriptions")
-    domain_commands = domain.add_subparsers(dest="domain_command", required=True)
-    generate = domain_commands.add_parser("generate", help="write a domain from the installed skills")
-    generate.add_argument("--output", "-o", help="file to write (default: print)")
-    generate.add_argument("--name", default="repac-skills", help="the domain's name")
-    generate.set_defaults(handler=_domain_generate)
-    check = domain_commands.add_parser("check", help="list mismatches between a domain and the skills")
-    check.add_argument("domain", help="the PDDL domain file")
-    check.set_defaults(handler=_domain_check)
-
+    _add_domain_commands(commands)
     add_plan_command(commands)
     _add_market_commands(commands)
 

@@ -1,18 +1,29 @@
-"""A PDDL domain from the skills' descriptions, and the differences between the two.
+"""A PDDL domain from the skills' descriptions, and the differences between a domain and the skills.
 
 ``generate_domain`` writes a domain whose actions are the skills that declare
-preconditions or effects: parameters from the skill's objects, predicates with
-the argument types the literals use. ``check_domain`` lists every mismatch
-between a hand-written domain and the installed skills' descriptions.
+preconditions or effects: parameters from the skill's objects, the type
+hierarchy from the application's ``subtypes`` (child -> parent, the blackboard
+component's setting), each predicate argument typed with the most specific
+type that covers every skill's use of it. A planning view may narrow an
+action's parameter below the skill's object type (``narrow``: the LEGO refill
+picks only from an ``area``), as a hand-written domain does for planning speed.
+
+``check_domain`` lists every mismatch between a domain and the installed
+skills' descriptions: actions, parameters, preconditions, effects, and, given
+the subtypes, the type hierarchy and the predicates' argument types. The
+domain is read with :mod:`repac_core.pddl_model`, so any precondition the
+reader accepts (``=``, ``or``, quantifiers) is compared, never a crash.
+Semantic differences between two domains: :mod:`repac_core.domain_diff`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
+from typing import Any
 
-from .description import SkillDescription
+from .description import Literal, SkillDescription
 from .errors import PlanningError
-from .pddl import Domain
+from .pddl_model import DomainModel, parse_domain, to_pddl
 
 
 def planning_skills(descriptions: Iterable[SkillDescription]) -> list[SkillDescription]:
@@ -20,82 +31,257 @@ def planning_skills(descriptions: Iterable[SkillDescription]) -> list[SkillDescr
     return [d for d in descriptions if d.preconditions or d.effects]
 
 
-def generate_domain(descriptions: Iterable[SkillDescription], name: str = "repac-skills") -> str:
-    """PDDL text for the planning skills; raises naming a predicate used with clashing types."""
+# -- types ----------------------------------------------------------------------------------------
+def hierarchy(types: Iterable[str], subtypes: Mapping[str, str] | None) -> dict[str, str | None]:
+    """type -> parent for ``types`` and every type ``subtypes`` names; ``object`` at the root."""
+    parents: dict[str, str | None] = {"object": None}
+    for child, parent in (subtypes or {}).items():
+        parents[str(child)] = str(parent)
+        parents.setdefault(str(parent), "object")
+    for name in types:
+        parents.setdefault(name, "object")
+    for name in parents:
+        _ancestors(name, parents)  # raises on a cycle
+    return parents
+
+
+def _ancestors(name: str, parents: Mapping[str, str | None]) -> list[str]:
+    chain: list[str] = []
+    current: str | None = name
+    while current is not None:
+        if current in chain:
+            raise PlanningError(f"subtypes: the type hierarchy has a cycle: {' -> '.join([*chain, current])}")
+        chain.append(current)
+        current = parents.get(current, "object" if current != "object" else None)
+    return chain
+
+
+def common_type(types: Iterable[str], parents: Mapping[str, str | None]) -> str:
+    """The most specific type that every one of ``types`` is (``object`` at worst)."""
+    chains = [_ancestors(t, parents) for t in types]
+    if not chains:
+        return "object"
+    shared = set(chains[0]).intersection(*chains[1:])
+    return next(t for t in chains[0] if t in shared)
+
+
+def _is_a(name: str, wanted: str, parents: Mapping[str, str | None]) -> bool:
+    return wanted in _ancestors(name, parents)
+
+
+# -- generate -------------------------------------------------------------------------------------
+def generate_domain(descriptions: Iterable[SkillDescription], name: str = "repac-skills", *,
+                    subtypes: Mapping[str, str] | None = None,
+                    narrow: Mapping[str, Mapping[str, str]] | None = None) -> str:
+    """PDDL text for the planning skills.
+
+    ``subtypes``: child type -> parent type (the type hierarchy; without it every
+    type is an ``object``). ``narrow``: skill -> {object name: type}, a planning
+    view narrower than the skill's object type (it must be a subtype of it).
+    Raises naming a predicate used with different numbers of arguments, or a
+    narrowing that does not fit.
+    """
     skills = sorted(planning_skills(descriptions), key=lambda d: d.name)
     if not skills:
         raise PlanningError("no installed skill declares preconditions or effects")
-    types: set[str] = set()
-    uses: dict[str, dict[tuple[str, ...], str]] = {}  # predicate -> argument types -> first skill
-    for skill in skills:
-        object_types = {o.name: o.type for o in skill.objects}
-        types |= set(object_types.values())
-        for literal in (*skill.parsed_preconditions(), *skill.parsed_effects()):
-            signature = tuple(object_types[v] for v in literal.variables)
-            uses.setdefault(literal.predicate, {}).setdefault(signature, skill.name)
-    predicates: dict[str, tuple[str, ...]] = {}
-    notes: list[str] = []
-    for predicate, signatures in uses.items():
-        arities = {len(s) for s in signatures}
-        if len(arities) > 1:
-            raise PlanningError(f"predicate {predicate!r} is used with different numbers of arguments: "
-                                + "; ".join(f"{len(s)} in {skill!r}" for s, skill in signatures.items()))
-        columns = list(zip(*signatures, strict=True)) if signatures else []
-        predicates[predicate] = tuple(c[0] if len(set(c)) == 1 else "object" for c in columns)
-        if len(signatures) > 1:  # the skills disagree on a type: the argument becomes an object
-            notes.append(f"; {predicate}: argument types differ between skills ("
-                         + "; ".join(f"{' '.join(s)} in {skill}" for s, skill in signatures.items())
-                         + "), widened to object")
+    narrow = {k: dict(v) for k, v in (narrow or {}).items()}
+    used = {o.type for s in skills for o in s.objects} | {t for v in narrow.values() for t in v.values()}
+    parents = hierarchy(used, subtypes)
+    parameters = {s.name: _parameters(s, narrow.pop(s.name, {}), parents) for s in skills}
+    if narrow:
+        raise PlanningError(f"narrow: {', '.join(sorted(narrow))}: no planning skill of that name")
+    predicates = predicate_signatures(skills, parents, {k: dict(v) for k, v in parameters.items()})
     lines = [f"; generated by `repac domain generate` from the skills: {', '.join(s.name for s in skills)}",
-             *notes,
-             f"(define (domain {name})", "  (:requirements :strips :typing)",
-             f"  (:types {' '.join(sorted(types))} - object)", "  (:predicates"]
+             f"(define (domain {name})", "  (:requirements :strips :typing)", "  (:types",
+             *_type_lines(parents), "  )", "  (:predicates"]
     for predicate, signature in sorted(predicates.items()):
-        arguments = " ".join(f"?x{i} - {t}" for i, t in enumerate(signature))
-        lines.append(f"    ({predicate} {arguments})")
+        lines.append("    (" + " ".join((predicate, *(f"{v} - {t}" for v, t in signature))) + ")")
     lines.append("  )")
     for skill in skills:
-        parameters = " ".join(f"?{o.name} - {o.type}" for o in skill.objects)
-        lines += [f"  (:action {skill.name}", f"    :parameters ({parameters})",
+        lines += [f"  (:action {skill.name}",
+                  f"    :parameters ({' '.join(f'?{v} - {t}' for v, t in parameters[skill.name])})",
                   f"    :precondition (and {' '.join(skill.preconditions)})",
                   f"    :effect (and {' '.join(skill.effects)}))"]
     lines.append(")")
     return "\n".join(lines) + "\n"
 
 
-def check_domain(domain: Domain, descriptions: Iterable[SkillDescription]) -> list[str]:
-    """Every difference between the domain's actions and the skills; empty when they agree."""
-    by_name = {d.name: d for d in descriptions}
-    problems: list[str] = []
-    for action in domain.actions.values():
-        where = f"action {action.name}"
-        skill = by_name.get(action.name)
-        if skill is None:
-            problems.append(f"{where}: no installed skill of that name")
-            continue
-        objects = {o.name: o.type for o in skill.objects}
-        parameters = dict(action.parameters)
-        for missing in sorted(set(objects) - set(parameters)):
-            problems.append(f"{where}: skill object {missing!r} is not a parameter of the action")
-        for extra in sorted(set(parameters) - set(objects)):
-            problems.append(f"{where}: parameter ?{extra} is not an object of skill {skill.name!r}")
-        for variable in sorted(set(objects) & set(parameters)):
-            if objects[variable] not in domain.parents:
-                problems.append(f"{where}: skill object {variable!r} has type {objects[variable]!r}, "
-                                "which the domain does not declare")
-            elif not domain.is_a(parameters[variable], objects[variable]):
-                problems.append(f"{where}: ?{variable} is a {parameters[variable]} in the domain, "
-                                f"but the skill's object is a {objects[variable]}")
-        for kind, in_domain, in_skill in (("precondition", action.preconditions, skill.parsed_preconditions()),
-                                          ("effect", action.effects, skill.parsed_effects())):
-            domain_set, skill_set = {str(x) for x in in_domain}, {str(x) for x in in_skill}
-            for literal in sorted(domain_set - skill_set):
-                problems.append(f"{where}: {kind} {literal} is in the domain but not in skill {skill.name!r}")
-            for literal in sorted(skill_set - domain_set):
-                problems.append(f"{where}: {kind} {literal} is in skill {skill.name!r} but not in the domain")
+def _parameters(skill: SkillDescription, narrow: dict[str, str],
+                parents: Mapping[str, str | None]) -> list[tuple[str, str]]:
+    out = []
+    for spec in skill.objects:
+        wanted = narrow.pop(spec.name, spec.type)
+        if not _is_a(wanted, spec.type, parents):
+            raise PlanningError(f"narrow: {skill.name}.{spec.name}: {wanted} is not a subtype of the skill's "
+                                f"object type {spec.type} (give the subtypes)")
+        out.append((spec.name, wanted))
+    if narrow:
+        raise PlanningError(f"narrow: {skill.name}.{', '.join(sorted(narrow))}: not an object of the skill "
+                            f"(objects: {', '.join(o.name for o in skill.objects)})")
+    return out
+
+
+def _type_lines(parents: Mapping[str, str | None]) -> list[str]:
+    """``child ... - parent`` lines, every parent declared before its children (pyperplan's rule)."""
+    lines, done = [], {"object"}
+    while len(done) < len(parents):
+        ready = sorted({p for c, p in parents.items() if c not in done and p in done})
+        for parent in ready:
+            children = sorted(c for c, p in parents.items() if p == parent and c not in done)
+            lines.append(f"    {' '.join(children)} - {parent}")
+            done |= set(children)
+    return lines
+
+
+def predicate_signatures(skills: Iterable[SkillDescription], parents: Mapping[str, str | None],
+                         types: Mapping[str, Mapping[str, str]] | None = None) -> dict[str, list[tuple[str, str]]]:
+    """predicate -> [(?name, type)]: per argument the most specific type covering every use of it.
+
+    A use's types are the action's parameter types (``types``: skill -> {object: type}, the
+    domain's or the narrowed ones), else the skill's object types.
+    """
+    uses: dict[str, list[tuple[Literal, dict[str, str], str]]] = {}
+    for skill in skills:
+        known = {o.name: o.type for o in skill.objects} | dict((types or {}).get(skill.name, {}))
+        for literal in (*skill.parsed_preconditions(), *skill.parsed_effects()):
+            if all(v in known for v in literal.variables):  # else the description is invalid: said elsewhere
+                uses.setdefault(literal.predicate, []).append((literal, known, skill.name))
+    signatures = {}
+    for predicate, found in uses.items():
+        arities = {len(lit.arguments) for lit, _, _ in found}
+        if len(arities) > 1:
+            raise PlanningError(f"predicate {predicate!r} is used with different numbers of arguments: "
+                                + "; ".join(f"{len(lit.arguments)} in {skill!r}" for lit, _, skill in found))
+        names = _distinct([a.lstrip("?") for a in found[0][0].arguments])
+        columns = zip(*([known[a[1:]] for a in lit.arguments] for lit, known, _ in found), strict=True)
+        signatures[predicate] = [(f"?{n}", common_type(c, parents)) for n, c in zip(names, columns, strict=True)]
+    return signatures
+
+
+def _distinct(names: list[str]) -> list[str]:
+    seen: dict[str, int] = {}
+    out = []
+    for name in names:
+        seen[name] = seen.get(name, 0) + 1
+        out.append(name if seen[name] == 1 else f"{name}{seen[name]}")
+    return out
+
+
+# -- check ----------------------------------------------------------------------------------------
+def as_model(domain: Any) -> DomainModel:
+    """A :class:`DomainModel` of a ``pddl.Domain`` (from its text) or the model itself."""
+    return domain if isinstance(domain, DomainModel) else parse_domain(domain.text, domain.source)
+
+
+def check_domain(domain: Any, descriptions: Iterable[SkillDescription],
+                 subtypes: Mapping[str, str] | None = None) -> list[str]:
+    """Every difference between the domain and the skills; empty when they agree.
+
+    ``domain``: a :class:`DomainModel` or a ``pddl.Domain``. With ``subtypes``
+    (the application's child -> parent types) the type hierarchy and each
+    predicate's argument types are compared too.
+    """
+    model = as_model(domain)
+    descriptions = list(descriptions)
+    problems = [p for action in model.actions.values() for p in _check_action(model, action, descriptions)]
+    parents = dict(model.parents)
+    for child, parent in (subtypes or {}).items():
+        if child in model.parents and model.parents[child] != parent:
+            problems.append(f"type {child}: its parent is {model.parents[child]} in the domain, "
+                            f"{parent} in the subtypes")
+        parents[child] = parent
+    problems += _check_predicates(model, parents)
     return problems
 
 
-def skills_outside(domain: Domain, descriptions: Iterable[SkillDescription]) -> list[str]:
+def _check_action(model: DomainModel, action: Any, descriptions: list[SkillDescription]) -> list[str]:
+    where = f"action {action.name}"
+    skill = next((d for d in descriptions if d.name == action.name), None)
+    if skill is None:
+        return [f"{where}: no installed skill of that name"]
+    problems: list[str] = []
+    objects = {o.name: o.type for o in skill.objects}
+    parameters = {v.lstrip("?"): t for v, t in action.parameters}
+    for missing in sorted(set(objects) - set(parameters)):
+        problems.append(f"{where}: skill object {missing!r} is not a parameter of the action")
+    for extra in sorted(set(parameters) - set(objects)):
+        problems.append(f"{where}: parameter ?{extra} is not an object of skill {skill.name!r}")
+    for variable in sorted(set(objects) & set(parameters)):
+        if objects[variable] not in model.parents:
+            problems.append(f"{where}: skill object {variable!r} has type {objects[variable]!r}, "
+                            "which the domain does not declare")
+        elif not model.is_a(parameters[variable], objects[variable]):
+            problems.append(f"{where}: ?{variable} is a {parameters[variable]} in the domain, "
+                            f"but the skill's object is a {objects[variable]}")
+    effects = {_effect_text(e) for e in action.effects}
+    for kind, in_domain, in_skill in (("precondition", set(conjuncts(action.precondition)), skill.preconditions),
+                                      ("effect", effects, skill.effects)):
+        skill_set = {str(x).lower() for x in (skill.parsed_preconditions() if kind == "precondition"
+                                      else skill.parsed_effects())} if in_skill else set()
+        for literal in sorted(in_domain - skill_set):
+            problems.append(f"{where}: {kind} {literal} is in the domain but not in skill {skill.name!r}")
+        for literal in sorted(skill_set - in_domain):
+            problems.append(f"{where}: {kind} {literal} is in skill {skill.name!r} but not in the domain")
+    return problems
+
+
+def conjuncts(node: tuple) -> list[str]:
+    """The conjuncts of a formula as PDDL text (one for a formula that is no conjunction)."""
+    if node[0] == "and":
+        return [text for part in node[1] for text in conjuncts(part)]
+    return [] if node[0] == "true" else [to_pddl(node)]
+
+
+def _effect_text(effect: Any) -> str:
+    text = to_pddl(effect.atom) if effect.add else f"(not {to_pddl(effect.atom)})"
+    if effect.condition != ("true",):
+        text = f"(when {to_pddl(effect.condition)} {text})"
+    if effect.variables:
+        text = f"(forall ({' '.join(f'{v} - {t}' for v, t in effect.variables)}) {text})"
+    return text
+
+
+def _check_predicates(model: DomainModel, parents: Mapping[str, str | None]) -> list[str]:
+    """Each predicate's argument types against the types the domain's actions use it with."""
+    uses: dict[str, list[tuple[str, ...]]] = {}
+    for action in model.actions.values():
+        types = dict(action.parameters) | model.constants
+        for node, bound in _atoms(action.precondition, types):
+            uses.setdefault(node[1], []).append(tuple(bound.get(a, "object") for a in node[2]))
+        for effect in action.effects:
+            inner = types | dict(effect.variables)
+            for node, bound in [*_atoms(effect.condition, inner), (effect.atom, inner)]:
+                uses.setdefault(node[1], []).append(tuple(bound.get(a, "object") for a in node[2]))
+    problems = []
+    for predicate, found in sorted(uses.items()):
+        declared = model.predicates.get(predicate)
+        if declared is None or any(len(u) != len(declared) for u in found):
+            continue  # equality, or an arity tarski has refused already
+        for index, (have, column) in enumerate(zip(declared, zip(*found, strict=True), strict=True), 1):
+            wanted = common_type(column, parents)
+            if have != wanted:
+                how = "wider than" if _is_a(wanted, have, parents) else "not"
+                problems.append(f"predicate {predicate}: argument {index} is a {have} in the domain, "
+                                f"{how} the type its uses need ({wanted})")
+    return problems
+
+
+def _atoms(node: tuple, types: Mapping[str, str]):
+    """(atom, the types of the variables in scope) for every atom of a formula."""
+    kind = node[0]
+    if kind == "atom":
+        if node[1] != "=":
+            yield node, types
+    elif kind == "not":
+        yield from _atoms(node[1], types)
+    elif kind in ("and", "or"):
+        for part in node[1]:
+            yield from _atoms(part, types)
+    elif kind in ("forall", "exists"):
+        yield from _atoms(node[2], dict(types) | dict(node[1]))
+
+
+def skills_outside(domain: Any, descriptions: Iterable[SkillDescription]) -> list[str]:
     """Planning skills that are no action of the domain (not wrong: just not planned with)."""
-    return sorted(d.name for d in planning_skills(descriptions) if d.name not in domain.actions)
+    actions = as_model(domain).actions
+    return sorted(d.name for d in planning_skills(descriptions) if d.name not in actions)
