@@ -130,8 +130,37 @@ def read_task(domain_path: str | Path, problem_path: str | Path) -> tuple[Domain
     domain = _domain_model(reader.problem, domain_text, str(domain_path))
     _check_domain_name(problem_text, str(problem_path), domain.name)
     _refuse_unsupported(problem_text, str(problem_path))
-    _parse(lambda: reader.parse_instance_string(problem_text), problem_text, str(problem_path))
-    return domain, _problem_model(reader.problem, domain, str(problem_path))
+    text, aliases = _alias_type_named_objects(problem_text, set(domain.parents))
+    _parse(lambda: reader.parse_instance_string(text), problem_text, str(problem_path))
+    return domain, _problem_model(reader.problem, domain, str(problem_path), aliases)
+
+
+def _alias_type_named_objects(text: str, types: set[str]) -> tuple[str, dict[str, str]]:
+    """PDDL allows an object named like a type (``gripper - gripper``), tarski does not (one namespace):
+    such objects get another name for tarski, given back in the model (alias -> name)."""
+    clean = _strip_comments(text)
+    match = re.search(r"\(\s*:objects\b([^()]*)\)", clean, flags=re.I)
+    if match is None:
+        return text, {}
+    tokens = match.group(1).lower().split()
+    names = {t for i, t in enumerate(tokens) if t != "-" and (i == 0 or tokens[i - 1] != "-")}
+    clashes = sorted(names & types)
+    if not clashes:
+        return text, {}
+    aliases = {}
+    for name in clashes:
+        alias = f"{name}-object"
+        while alias in names or alias in types:
+            alias += "-"
+        aliases[alias] = name
+    by_name = {name: alias for alias, name in aliases.items()}
+    pattern = re.compile(r"(?<![\w?-])(" + "|".join(map(re.escape, clashes)) + r")(?![\w-])", flags=re.I)
+
+    def swap(found: re.Match) -> str:
+        before = clean[:found.start()].rstrip()
+        return found.group(0) if before.endswith(("-", ":domain")) else by_name[found.group(0).lower()]
+
+    return pattern.sub(swap, clean), aliases
 
 
 _UNSUPPORTED = ((r"\(\s*:functions\b", "numeric fluents and action costs ((:functions ...)) are not supported"),
@@ -253,11 +282,28 @@ def _domain_model(problem, text: str, source: str) -> DomainModel:
     return DomainModel(problem.domain_name, source, text, requirements, parents, predicates, constants, actions)
 
 
-def _problem_model(problem, domain: DomainModel, source: str) -> ProblemModel:
-    objects = {c.symbol: c.sort.name for c in problem.language.constants()}
-    init = frozenset((atom.predicate.name, *(_term(t) for t in atom.subterms)) for atom in problem.init.as_atoms()
+def _problem_model(problem, domain: DomainModel, source: str, aliases: dict[str, str]) -> ProblemModel:
+    def name(term) -> str:
+        text = _term(term)
+        return aliases.get(text, text)
+
+    objects = {aliases.get(c.symbol, c.symbol): c.sort.name for c in problem.language.constants()}
+    init = frozenset((atom.predicate.name, *(name(t) for t in atom.subterms)) for atom in problem.init.as_atoms()
                      if not _is_numeric(atom))
-    return ProblemModel(problem.name, source, objects, init, formula(problem.goal, source))
+    return ProblemModel(problem.name, source, objects, init, _renamed(formula(problem.goal, source), aliases))
+
+
+def _renamed(node: Formula, aliases: dict[str, str]) -> Formula:
+    kind = node[0]
+    if kind == "atom":
+        return ("atom", node[1], tuple(aliases.get(a, a) for a in node[2]))
+    if kind == "not":
+        return ("not", _renamed(node[1], aliases))
+    if kind in ("and", "or"):
+        return (kind, tuple(_renamed(f, aliases) for f in node[1]))
+    if kind in ("forall", "exists"):
+        return (kind, node[1], _renamed(node[2], aliases))
+    return node
 
 
 def _is_numeric(atom) -> bool:

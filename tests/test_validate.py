@@ -157,3 +157,16 @@ def test_the_classic_domains_hand_written_plans(tmp_path) -> None:
                     "(pick-up a)\n(pick-up e)\n")
     verdict = validate_files(plan, blocks / "domain.pddl", blocks / "problem.pddl")
     assert verdict.message == "step 8 (pick-up e) (line 8): precondition (handempty) does not hold"
+
+
+def test_an_object_named_like_its_type_is_read(tmp_path) -> None:
+    """Legal PDDL (the LEGO problems have `gripper - gripper`) that tarski alone refuses."""
+    (tmp_path / "d.pddl").write_text(STRIPS.joinpath("gripper", "domain.pddl").read_text())
+    problem = STRIPS.joinpath("gripper", "problem.pddl").read_text()
+    (tmp_path / "p.pddl").write_text(problem.replace("left right - gripper", "gripper right - gripper")
+                                     .replace("(free left)", "(free gripper)"))
+    domain, task = read_task(tmp_path / "d.pddl", tmp_path / "p.pddl")
+    assert task.objects["gripper"] == "gripper" and ("free", "gripper") in task.init
+    steps = parse_plan("(pick ball1 rooma gripper)\n(pick ball2 rooma gripper)\n", domain, task)
+    verdict = validate(domain, task, steps)
+    assert verdict.message == "step 2 (pick ball2 rooma gripper) (line 2): precondition (free gripper) does not hold"
