@@ -200,6 +200,10 @@ class PickBrick(ObjectSkill, CompositeSkill):
                  ObjectSpec("location", "location", parameters=("holds",), results=("holds",)),
                  ObjectSpec("gripper", "gripper", parameters=("holds", "pad_half_height"), results=("holds",))),
         preconditions=("(brick-at ?brick ?location)", "(gripper-free ?gripper)"),
+        # No (location-free ?location) nor (not (location-filled ?location)): true for a storage
+        # slot, false for the table (an area holding many bricks), and the knowledge base refuses
+        # an effect the blackboard does not bear out. Planning narrows ?location to an area
+        # (domains/lego/planning; `repac domain generate --narrow pick_brick.location=area`).
         effects=("(brick-in-gripper ?brick ?gripper)", "(not (brick-at ?brick ?location))",
                  "(not (gripper-free ?gripper))"),
         capabilities=frozenset({"cartesian_motion", "gripper"}),
