@@ -157,8 +157,11 @@ def _alias_type_named_objects(text: str, types: set[str]) -> tuple[str, dict[str
     pattern = re.compile(r"(?<![\w?-])(" + "|".join(map(re.escape, clashes)) + r")(?![\w-])", flags=re.I)
 
     def swap(found: re.Match) -> str:
-        before = clean[:found.start()].rstrip()
-        return found.group(0) if before.endswith(("-", ":domain")) else by_name[found.group(0).lower()]
+        start = found.start()
+        while start > 0 and clean[start - 1].isspace():
+            start -= 1
+        is_type = clean[start - 1:start] == "-" or clean[max(0, start - 7):start].lower() == ":domain"
+        return found.group(0) if is_type else by_name[found.group(0).lower()]
 
     return pattern.sub(swap, clean), aliases
 

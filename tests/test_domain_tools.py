@@ -245,3 +245,22 @@ def test_the_stage3_refill_runs_on_the_generated_domain_and_its_plan_is_valid_in
     for domain in (HAND_WRITTEN, generated):
         verdict = validate_files(plan, domain, problem)
         assert verdict.valid, verdict.message
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["--narrow", "pick_brick=area"], "--narrow: expected SKILL.OBJECT=TYPE, got 'pick_brick=area'"),
+    (["--subtype", "area"], "--subtype: expected CHILD=PARENT, got 'area'"),
+    (["--subtype", "area=location", "--narrow", "pick_brick.location=slot"],
+     "narrow: pick_brick.location: slot is not a subtype of the skill's object type location"),
+])
+def test_bad_generate_options_are_bad_input(capsys, argv, message) -> None:
+    from repac_core.cli import main
+
+    assert main(["domain", "generate", *argv]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_subtypes_on_the_command_line_give_the_hierarchy(lego_manager, capsys) -> None:
+    code, out = repac(lego_manager, capsys, "domain", "generate", "--subtype", "assembly_location=location")
+    assert code == 0 and "    assembly_location - location\n" in out
+    assert "(brick-at ?brick - brick ?location - location)" in out

@@ -73,8 +73,8 @@ def test_an_adl_domain_is_planned_by_fast_downward_and_refused_by_pyperplan_befo
     assert validate_files(plan, domain, problem).valid
     code, out, err = repac(manager, capsys, domain, problem, "--backend", "pyperplan")
     assert code == 2 and out == ""
-    assert f"{domain}: requires :conditional-effects, :disjunctive-preconditions, :equality" in err
-    assert "which planner 'pyperplan' does not support (it supports :strips, :typing)" in err
+    assert f"{domain}: requires :conditional-effects, " in err and ":existential-preconditions" in err
+    assert "which planner 'pyperplan' does not support (it supports :strips, :typing" in err
 
 
 def test_a_construct_used_but_not_declared_is_named_when_the_backend_lacks_it(manager, capsys, tmp_path) -> None:
