@@ -110,12 +110,14 @@ def _mission(manager: SkillsManager, args: argparse.Namespace) -> int:
 
 
 def _subtypes(args: argparse.Namespace) -> dict[str, str]:
-    """The type hierarchy: the blackboard's ``subtypes`` of ``--config``, then each ``--subtype``."""
+    """The type hierarchy: the blackboard's ``subtypes`` of ``--config`` (default: ./repac.toml if
+    present), then each ``--subtype``."""
     subtypes: dict[str, str] = {}
-    if args.config:
-        found = load_config(args.config).components.get("blackboard", {}).get("subtypes", {})
+    config = args.config or ("repac.toml" if Path("repac.toml").is_file() else None)
+    if config:
+        found = load_config(config).components.get("blackboard", {}).get("subtypes", {})
         if not isinstance(found, dict):
-            raise RepacError(f"{args.config}: components.blackboard.subtypes: must be a table of child = parent")
+            raise RepacError(f"{config}: components.blackboard.subtypes: must be a table of child = parent")
         subtypes.update({str(k): str(v) for k, v in found.items()})
     for pair in args.subtype:
         child, sep, parent = pair.partition("=")
@@ -182,7 +184,7 @@ def _add_domain_commands(commands: Any) -> None:
     domain_commands = domain.add_subparsers(dest="domain_command", required=True)
     hierarchy = argparse.ArgumentParser(add_help=False)
     hierarchy.add_argument("--config", help="an application configuration: its blackboard subtypes are the "
-                                            "type hierarchy")
+                                            "type hierarchy (default: ./repac.toml if present)")
     hierarchy.add_argument("--subtype", action="append", default=[], metavar="CHILD=PARENT",
                            help="one more child type -> parent type (repeatable)")
     generate = domain_commands.add_parser("generate", parents=[hierarchy],
