@@ -41,9 +41,9 @@ def add_plan_command(commands: Any) -> None:
     plan.add_argument("domain", help="the PDDL domain file")
     plan.add_argument("problem", help="the PDDL problem file")
     plan.add_argument("--validate", metavar="PLAN", help="check this plan file instead of planning")
-    plan.add_argument("--backend", default="fast_downward", help="planner backend (default: fast_downward)")
-    plan.add_argument("--timeout", type=float, default=60.0, help="time limit of the planner in s (default 60)")
-    plan.add_argument("--output", "-o", help="write the plan to this file (default: print it)")
+    plan.add_argument("--backend", default="fast_downward", metavar="NAME", help="planner backend (default: fast_downward)")
+    plan.add_argument("--timeout", type=float, default=60.0, metavar="S", help="time limit of the planner in s (default 60)")
+    plan.add_argument("--output", "-o", metavar="FILE", help="write the plan to this file (default: print it)")
     plan.set_defaults(handler=run_plan_command)
 
 
