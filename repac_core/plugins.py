@@ -67,15 +67,43 @@ def make_plugin_manager() -> pluggy.PluginManager:
     return manager
 
 
+_NAME = re.compile(r"\s*([A-Za-z0-9][A-Za-z0-9._-]*)")
+_PLAIN_SPECIFIER = re.compile(r"\s*\(?\s*([<>=!~0-9., ]*?)\s*\)?\s*")
+
+
 def _core_requirement(requires: Iterable[str]) -> str:
-    for requirement in requires:
-        head = requirement.split(";")[0].strip()
-        name = head.split("[")[0]
-        for sep in "<>=!~ (":
-            name = name.split(sep)[0]
-        if name.strip().lower() == "repac":
-            return head[len(name):].strip().strip("()")
+    """The specifier of the ``repac`` requirement that applies here ("" when there is none).
+
+    Parsed by ``packaging`` (extras, markers, every PEP 508 form) once a line names
+    repac; a line that is only ``repac`` and a version list is read without it, and
+    other distributions' lines only have their name looked at, so start-up does not
+    import packaging for the usual plugin.
+    """
+    for text in requires:
+        name = _NAME.match(text)
+        if name is None or re.sub(r"[-_.]+", "-", name[1]).lower() != "repac":
+            continue
+        plain = _PLAIN_SPECIFIER.fullmatch(text, name.end())
+        if plain is not None:
+            return plain[1].replace(" ", "")
+        specifier = _parsed_core_requirement(text)
+        if specifier is not None:
+            return specifier
     return ""
+
+
+def _parsed_core_requirement(text: str) -> str | None:
+    """The specifier of a ``repac[...] ...; marker`` line, or None when its marker excludes it here
+    (an optional extra's requirement, another Python or platform)."""
+    from packaging.requirements import InvalidRequirement, Requirement
+
+    try:
+        requirement = Requirement(text)
+    except InvalidRequirement as error:
+        return f"invalid: {text!r}: {str(error).splitlines()[0]}"
+    if requirement.marker is not None and not requirement.marker.evaluate({"extra": ""}):
+        return None
+    return str(requirement.specifier)
 
 
 def discover(group: str = ENTRY_POINT_GROUP) -> Iterable[tuple[metadata.EntryPoint, PluginInfo]]:
@@ -210,6 +238,8 @@ def _core_problem(requirement: str, version: str) -> str | None:
         return None if allowed else f"needs repac{requirement}, installed is {version}"
     from packaging.specifiers import InvalidSpecifier, SpecifierSet
 
+    if requirement.startswith("invalid: "):
+        return f"invalid repac requirement {requirement[len('invalid: '):]}"
     try:
         specifier = SpecifierSet(requirement)
     except InvalidSpecifier:

@@ -7,6 +7,7 @@ Browsing reads only this file: descriptions are rebuilt with
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -19,8 +20,12 @@ from ..errors import DescriptionError
 from ..plugins import PluginInfo, check_core_version
 from .errors import IntegrityError
 from .index import CATALOGUE, Index
+from .names import check_project_name, check_wheel_name
 
 FORMAT = "repac-catalogue/1"
+MAX_BYTES = 32 << 20
+"""The largest catalogue read (32 MiB; a catalogue of 1,000 releases is about 10 MiB)."""
+_SHA256 = re.compile(r"[0-9a-fA-F]{64}")
 _RELEASE_KEYS = ("name", "version", "summary", "wheel", "sha256", "size", "requires_core",
                  "requires_python", "requires_dist", "skills", "provides", "published")
 
@@ -93,11 +98,13 @@ class Release:
         missing = [k for k in ("name", "version", "wheel", "sha256") if not isinstance(data.get(k), str)]
         if missing:
             raise IntegrityError(f"{where}: missing or not a string: {', '.join(missing)}")
-        where = f"{where} ({data['name']} {data['version']})"
+        check_project_name(data["name"], where)
         try:
             Version(data["version"])
         except InvalidVersion as error:
-            raise IntegrityError(f"{where}: version: {error}") from error
+            raise IntegrityError(f"{where}: version {data['version']!r}: {error}") from error
+        where = f"{where} ({data['name']} {data['version']})"
+        check_wheel_name(data["wheel"], data["name"], data["version"], where)
         skills = []
         for index, raw in enumerate(_list(data, "skills", where)):
             try:
@@ -108,7 +115,7 @@ class Release:
         if not isinstance(provides, Mapping) or not all(isinstance(v, list) for v in provides.values()):
             raise IntegrityError(f"{where}: provides: expected an object of lists")
         size = data.get("size", 0)
-        if not isinstance(size, int) or len(data["sha256"]) != 64:
+        if not isinstance(size, int) or size < 0 or not _SHA256.fullmatch(data["sha256"]):
             raise IntegrityError(f"{where}: size or sha256 malformed")
         return cls(data["name"], data["version"], str(data.get("summary", "")), data["wheel"],
                    data["sha256"].lower(), size, str(data.get("requires_core", "")),
@@ -140,7 +147,7 @@ class Catalogue:
         index.check()
         if not index.remote and not (index.path / CATALOGUE).exists():
             return cls(source=index.url(CATALOGUE))
-        return cls.parse(index.read(CATALOGUE), index.url(CATALOGUE))
+        return cls.parse(index.read(CATALOGUE, limit=MAX_BYTES, what="the catalogue"), index.url(CATALOGUE))
 
     @classmethod
     def parse(cls, data: bytes | str, source: str) -> Catalogue:

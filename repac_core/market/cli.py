@@ -19,8 +19,14 @@ from ..showing import format_description
 from .catalogue import Catalogue, Release
 from .errors import MarketError
 from .index import DEFAULT_INDEX, INDEX_ENV, Index
+from .text import printable
 
 Handler = Callable[[SkillsManager, argparse.Namespace], int]
+
+
+def _print(text: str) -> None:
+    """Every line that holds catalogue text goes out through here: no escape reaches the terminal."""
+    print(printable(text))
 
 
 def _index(args: argparse.Namespace) -> Index:
@@ -55,13 +61,15 @@ def _publish(manager: SkillsManager, args: argparse.Namespace) -> int:
     from .publish import publish
 
     index = Index(args.index)
-    published = publish(args.paths, index, isolation=not args.no_build_isolation,
-                        allow_no_skills=args.allow_no_skills, skip_existing=args.skip_existing)
+    published = publish(args.paths, index, say=_print, isolation=not args.no_build_isolation,
+                        allow_no_skills=args.allow_no_skills, skip_existing=args.skip_existing,
+                        allow_reserved=args.allow_reserved)
     print(f"{len(published)} package(s) published to {index}")
     return 0
 
 
 def _table(rows: list[tuple[str, ...]]) -> str:
+    rows = [tuple(printable(c, keep_lines=False) for c in row) for row in rows]
     widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]) - 1)]
     return "\n".join("  ".join(c.ljust(w) for c, w in zip(r, widths)) + "  " + r[-1] for r in rows)
 
@@ -70,7 +78,7 @@ def _search(manager: SkillsManager, args: argparse.Namespace) -> int:
     catalogue = Catalogue.load(_index(args))
     hits = catalogue.search(args.text)
     if not hits:
-        print(f"no skill or package matches {args.text!r} in {catalogue.source}")
+        _print(f"no skill or package matches {args.text!r} in {catalogue.source}")
         return 1
     rows = [("SKILL", "PACKAGE", "VERSION", "CORE", "DESCRIPTION")]
     rows += [(skill.name if skill else "-", release.name, release.version, _compat(release),
@@ -84,7 +92,7 @@ def _list(manager: SkillsManager, args: argparse.Namespace) -> int:
     rows = [("PACKAGE", "VERSIONS", "CORE", "SKILLS")]
     rows += [(r.name, ", ".join(x.version for x in catalogue.releases(r.name)), _compat(r),
               ", ".join(s.name for s in r.skills) or "-") for r in catalogue.latest()]
-    print(_table(rows) if len(rows) > 1 else f"the marketplace {catalogue.source} is empty")
+    _print(_table(rows) if len(rows) > 1 else f"the marketplace {catalogue.source} is empty")
     return 0
 
 
@@ -110,21 +118,21 @@ def _show(manager: SkillsManager, args: argparse.Namespace) -> int:
     releases = catalogue.releases(args.name)
     if releases:
         release = releases[-1]
-        print("\n".join(_release_lines(catalogue, release)))
+        _print("\n".join(_release_lines(catalogue, release)))
         installed = _installed_note(release)
         for skill in release.skills:
-            print(f"\n{format_description(skill)}\nInstalled here: {installed}")
+            _print(f"\n{format_description(skill)}\nInstalled here: {installed}")
         return 0
     offering = catalogue.skill_releases(args.name)
     if not offering:
         raise MarketError(f"{args.name!r} is neither a skill nor a package in the marketplace {catalogue.source}")
     release = offering[-1]
     skill = next(s for s in release.skills if s.name == args.name)
-    print(format_description(skill))
-    print(f"\nFrom: {release}")
-    print("\n".join(_release_lines(catalogue, release)[1:]))
-    print(f"Installed here: {_installed_note(release)}")
-    print(f"Install: repac market install {release.name}")
+    _print(format_description(skill))
+    _print(f"\nFrom: {release}")
+    _print("\n".join(_release_lines(catalogue, release)[1:]))
+    _print(f"Installed here: {_installed_note(release)}")
+    _print(f"Install: repac market install {release.name}")
     return 0
 
 
@@ -136,18 +144,20 @@ def _install(manager: SkillsManager, args: argparse.Namespace) -> int:
     else:
         capabilities, note = robot_capabilities_of(manager, args.config)
         print(note)
-    releases = install(args.specs, _index(args), manager, capabilities, dry_run=args.dry_run)
+    releases = install(args.specs, _index(args), manager, capabilities, say=_print, dry_run=args.dry_run)
     verb = "would install" if args.dry_run else "installed"
-    print(f"{verb}: {', '.join(str(r) for r in releases)}")
+    _print(f"{verb}: {', '.join(str(r) for r in releases)}" if releases else
+           "nothing to install: what was asked for is installed already")
     return 0
 
 
 def _serve(manager: SkillsManager, args: argparse.Namespace) -> int:
-    from .serve import make_server, url_of
+    from .serve import HOST, make_server, url_of
 
     index = Index(args.index)
-    server = make_server(index, args.port)
-    print(f"serving the marketplace {index} at {url_of(server)} (127.0.0.1 only; Ctrl-C stops)", flush=True)
+    server = make_server(index, args.port, args.host)
+    where = "127.0.0.1 only" if args.host == HOST else f"{args.host}: reachable by whoever reaches that address"
+    print(f"serving the marketplace {index} at {url_of(server)} ({where}; Ctrl-C stops)", flush=True)
     print(f"  use it with: --index {url_of(server)}   (pip: --index-url {url_of(server)}simple/)", flush=True)
     try:
         server.serve_forever()
@@ -221,6 +231,9 @@ def add_commands(commands: Any) -> None:
                          help="also publish plugins that register robots, planners... but no skills")
     publish.add_argument("--skip-existing", action="store_true",
                          help="skip a package whose version is already published (instead of refusing)")
+    publish.add_argument("--allow-reserved", action="store_true",
+                         help="also publish a package of a reserved name (repac, pip, setuptools, wheel, ...: "
+                              "the core's own release), which needs no repac entry point")
     publish.add_argument("--no-build-isolation", action="store_true",
                          help="build with the build tools of this environment (pip wheel --no-build-isolation)")
     publish.set_defaults(handler=_publish)
@@ -250,6 +263,8 @@ def add_commands(commands: Any) -> None:
 
     serve = sub.add_parser("serve", help="serve the index over HTTP on 127.0.0.1")
     serve.add_argument("--port", type=int, default=8765, help="port (default 8765; 0 picks a free one)")
+    serve.add_argument("--host", default="127.0.0.1",
+                       help="address to bind (default 127.0.0.1: this machine only; see the README's Security)")
     serve.add_argument("--index", metavar="PATH", help=f"the index folder (default: ${INDEX_ENV}, else ./{DEFAULT_INDEX})")
     serve.set_defaults(handler=_serve)
 

@@ -21,11 +21,13 @@ import html
 import os
 import re
 import tempfile
+import time
 import urllib.error
 import urllib.parse
 import urllib.request
 from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -35,6 +37,9 @@ DEFAULT_INDEX = "skill-repo"
 INDEX_ENV = "REPAC_INDEX"
 TIMEOUT_ENV = "REPAC_INDEX_TIMEOUT"
 DEFAULT_TIMEOUT = 10.0
+TOTAL_TIMEOUT_ENV = "REPAC_DOWNLOAD_TIMEOUT"
+DEFAULT_TOTAL_TIMEOUT = 300.0
+MAX_PAGE = 8 << 20  # a project page or a wheel's METADATA: far larger than any real one
 CATALOGUE = "catalogue.json"
 SIMPLE = "simple"
 _CHUNK = 1 << 16
@@ -45,21 +50,33 @@ def resolve_location(spec: str | None = None) -> str:
     return spec or os.environ.get(INDEX_ENV) or DEFAULT_INDEX
 
 
-def default_timeout() -> float:
+def _seconds(variable: str, default: float) -> float:
     try:
-        return float(os.environ.get(TIMEOUT_ENV, DEFAULT_TIMEOUT))
+        return float(os.environ.get(variable, default))
     except ValueError:
-        return DEFAULT_TIMEOUT
+        return default
+
+
+def default_timeout() -> float:
+    return _seconds(TIMEOUT_ENV, DEFAULT_TIMEOUT)
 
 
 class Index:
-    """A marketplace index, on disk or behind an HTTP URL; reads only."""
+    """A marketplace index, on disk or behind an HTTP URL; reads only.
 
-    def __init__(self, location: str | Path | None = None, timeout: float | None = None) -> None:
+    Every read is bounded: ``timeout`` seconds of silence, ``total_timeout`` seconds
+    for a whole file, and a size limit given by the caller (the catalogue's size for
+    a wheel), so a hostile or broken server cannot hold or flood an install.
+    """
+
+    def __init__(self, location: str | Path | None = None, timeout: float | None = None,
+                 total_timeout: float | None = None) -> None:
         text = resolve_location(str(location) if location is not None else None)
         self.remote = urllib.parse.urlsplit(text).scheme in ("http", "https")
         self.location = text.rstrip("/") + "/" if self.remote else str(Path(text).resolve())
         self.timeout = default_timeout() if timeout is None else timeout
+        self.total_timeout = _seconds(TOTAL_TIMEOUT_ENV, DEFAULT_TOTAL_TIMEOUT) if total_timeout is None \
+            else total_timeout
 
     def __str__(self) -> str:
         return self.location
@@ -82,44 +99,74 @@ class Index:
             raise MarketError(f"no marketplace index at {self.location}: the folder does not exist "
                               f"(publish there first, or name another with --index or ${INDEX_ENV})")
 
-    def read(self, relative: str) -> bytes:
-        """The bytes of ``relative``; errors name the index and the file."""
-        with self._open(relative) as (stream, _size):
-            return b"".join(iter(lambda: stream.read(_CHUNK), b""))
+    def read(self, relative: str, limit: int = MAX_PAGE, what: str = "the file") -> bytes:
+        """The bytes of ``relative``, at most ``limit`` of them; errors name the index and the file."""
+        chunks: list[bytes] = []
+        self._copy(relative, chunks.append, limit, what)
+        return b"".join(chunks)
 
-    def download(self, relative: str, target: Path, progress: Callable[[int, int], None] | None = None) -> str:
-        """Copy ``relative`` to ``target``; returns the sha256 of what was written."""
+    def download(self, relative: str, target: Path, limit: int, what: str = "the wheel") -> str:
+        """Copy ``relative`` (at most ``limit`` bytes) to ``target``; returns the sha256 of what was written."""
         digest = hashlib.sha256()
-        done = 0
-        with self._open(relative) as (stream, size), open(target, "wb") as out:
-            while chunk := self._read_chunk(stream, relative):
+        with open(target, "wb") as out:
+            def write(chunk: bytes) -> None:
                 digest.update(chunk)
                 out.write(chunk)
-                done += len(chunk)
-                if progress:
-                    progress(done, size)
+
+            self._copy(relative, write, limit, what)
         return digest.hexdigest()
 
-    def _read_chunk(self, stream: Any, relative: str) -> bytes:
+    def _copy(self, relative: str, write: Callable[[bytes], Any], limit: int, what: str) -> None:
+        deadline = time.monotonic() + self.total_timeout
+        done = 0
+        with self._open(relative) as (stream, size):
+            if size > limit:
+                raise IntegrityError(f"{self.url(relative)}: {what} is {size} bytes, more than the {limit} "
+                                     "allowed: not read")
+            while chunk := self._read_chunk(stream, relative, limit - done + 1):
+                done += len(chunk)
+                if done > limit:
+                    raise IntegrityError(f"{self.url(relative)}: {what} is larger than the {limit} bytes "
+                                         f"allowed: stopped after {done} bytes")
+                write(chunk)
+                if time.monotonic() > deadline:
+                    raise MarketError(f"{self.url(relative)}: {what} took longer than {self.total_timeout:g} s "
+                                      f"to read ({done} bytes so far): stopped (${TOTAL_TIMEOUT_ENV} sets the "
+                                      "limit)")
+
+    def _read_chunk(self, stream: Any, relative: str, most: int) -> bytes:
         try:
-            return stream.read(_CHUNK)
+            reader = getattr(stream, "read1", stream.read)  # what has arrived: a trickle cannot stall a read
+            return reader(min(_CHUNK, most))
         except TimeoutError as error:
             raise MarketError(f"{self.url(relative)}: the marketplace stopped answering "
                               f"(no data for {self.timeout:g} s)") from error
+
+    def _local(self, relative: str) -> Path:
+        """The index's regular file ``relative``: never outside the folder (no ``..``, no link out)."""
+        root = Path(self.location).resolve()
+        path = Path(self.location, relative)
+        try:
+            real = path.resolve(strict=True)
+        except FileNotFoundError as error:
+            raise MarketError(f"{path}: not in the marketplace index") from error
+        except OSError as error:
+            raise MarketError(f"{path}: cannot read: {error.strerror or error}") from error
+        if root not in real.parents or not real.is_file():
+            raise IntegrityError(f"{path}: not a file inside the marketplace index {root}: refused")
+        return real
 
     @contextmanager
     def _open(self, relative: str) -> Iterator[tuple[Any, int]]:
         if not self.remote:
             self.check()
-            path = Path(self.location, relative)
+            path = self._local(relative)
             try:
                 stream = open(path, "rb")
-            except FileNotFoundError as error:
-                raise MarketError(f"{path}: not in the marketplace index") from error
             except OSError as error:
                 raise MarketError(f"{path}: cannot read: {error.strerror or error}") from error
             with stream:
-                yield stream, path.stat().st_size
+                yield stream, os.fstat(stream.fileno()).st_size
             return
         url = self.url(relative)
         try:
@@ -136,15 +183,37 @@ class Index:
         except OSError as error:
             raise MarketError(f"{url}: cannot reach the marketplace: {error}") from error
         with response:
-            yield response, int(response.headers.get("Content-Length") or 0)
+            try:
+                size = int(response.headers.get("Content-Length") or 0)
+            except ValueError:
+                size = 0
+            yield response, size
 
-    def project_hashes(self, project: str) -> dict[str, str]:
-        """File name -> sha256 from the project's PEP 503 page (the index's word on each file)."""
-        text = self.read(f"{SIMPLE}/{project}/index.html").decode("utf-8", "replace")
-        return {html.unescape(m["file"]): m["hash"].lower() for m in _LINK.finditer(text)}
+    def project_files(self, project: str) -> dict[str, IndexedFile]:
+        """File name -> hashes from the project's PEP 503 page (the index's word on each file)."""
+        text = self.read(f"{SIMPLE}/{project}/index.html", what="the project page").decode("utf-8", "replace")
+        found = {}
+        for match in _ANCHOR.finditer(text):
+            href = _HREF.search(match["attributes"])
+            if href is None:
+                continue
+            meta = _META.search(match["attributes"])
+            found[html.unescape(href["file"])] = IndexedFile(href["hash"].lower(),
+                                                             meta["hash"].lower() if meta else None)
+        return found
 
 
-_LINK = re.compile(r'<a\s[^>]*href="(?P<file>[^"#]+)#sha256=(?P<hash>[0-9a-fA-F]{64})"')
+@dataclass(frozen=True)
+class IndexedFile:
+    """One link of a project page: the file's sha256 and its PEP 658 metadata's (None: not offered)."""
+
+    sha256: str
+    metadata_sha256: str | None
+
+
+_ANCHOR = re.compile(r"<a\s(?P<attributes>[^>]*)>")
+_HREF = re.compile(r'href="(?P<file>[^"#]+)#sha256=(?P<hash>[0-9a-fA-F]{64})"')
+_META = re.compile(r'data-(?:core|dist-info)-metadata="sha256=(?P<hash>[0-9a-fA-F]{64})"')
 
 
 # -- PEP 503 pages --------------------------------------------------------------------

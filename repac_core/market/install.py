@@ -1,16 +1,17 @@
 """``repac market install``: check, download, verify, then pip-install local wheel files.
 
 Nothing reaches pip before every check has passed and every wheel's sha256 matches
-the index. Marketplace packages (the one asked for, and those of its dependencies
-that are in the marketplace) are handed to pip as verified local files in one
-call, so pip can never take a same-named package from another index; ordinary
-dependencies come from the normal package index.
+the index. Marketplace packages (the one asked for, and those its wheels require,
+extras and markers included) are handed to pip as verified local files pinned by
+hash in one call, with constraints that keep every other marketplace name and every
+reserved name where it is, so pip can never take a same-named package from another
+index, whatever its configuration adds; ordinary dependencies come from pip's
+configured indexes.
 """
 
 from __future__ import annotations
 
 import importlib
-import importlib.metadata as metadata
 import subprocess
 import sys
 import tempfile
@@ -18,14 +19,17 @@ from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
-from packaging.requirements import InvalidRequirement, Requirement
-from packaging.utils import canonicalize_name, parse_wheel_filename
+from packaging.utils import canonicalize_name
 from packaging.version import InvalidVersion, Version
 
 from ..manager import SkillsManager
 from .catalogue import Catalogue, Release
 from .errors import CompatibilityError, IntegrityError, MarketError
-from .index import Index, check_hash
+from .index import SIMPLE, Index, IndexedFile, check_hash, sha256_of
+from .names import RESERVED
+from .resolve import Resolution, installed_version, resolve
+from .text import printable
+from .wheelmeta import WheelMetadata, parse_metadata, read_wheel_metadata, requirement_texts
 
 Say = Callable[[str], None]
 PIP_TIMEOUT = 900
@@ -70,49 +74,6 @@ def choose(catalogue: Catalogue, spec: str) -> Release:
     raise CompatibilityError(f"no version of {newest.name} fits the installed core: {newest}: {newest.core_problem()}")
 
 
-def _installed_version(name: str) -> str | None:
-    try:
-        return metadata.version(name)
-    except metadata.PackageNotFoundError:
-        return None
-
-
-def resolve(catalogue: Catalogue, wanted: Sequence[Release]) -> list[Release]:
-    """``wanted`` and, recursively, the marketplace packages they depend on (not yet installed
-    at a fitting version); refuses a dependency the marketplace has but cannot satisfy."""
-    chosen: dict[str, Release] = {r.project: r for r in wanted}
-    queue = list(wanted)
-    while queue:
-        release = queue.pop(0)
-        for text in release.requires_dist:
-            try:
-                requirement = Requirement(text)
-            except InvalidRequirement as error:
-                raise IntegrityError(f"{release}: Requires-Dist {text!r} is malformed: {error}") from error
-            if requirement.marker is not None and not requirement.marker.evaluate({"extra": ""}):
-                continue
-            project = canonicalize_name(requirement.name)
-            if project not in catalogue.projects:
-                continue  # an ordinary dependency: pip takes it from the normal index
-            if project in chosen:
-                if not requirement.specifier.contains(chosen[project].version, prereleases=True):
-                    raise CompatibilityError(f"{release} needs {requirement}, but {chosen[project]} is "
-                                             "the version being installed")
-                continue
-            installed = _installed_version(project)
-            if installed and requirement.specifier.contains(installed, prereleases=True):
-                continue
-            fitting = [r for r in catalogue.releases(project)
-                       if requirement.specifier.contains(r.version, prereleases=True) and r.core_problem() is None]
-            if not fitting:
-                versions = ", ".join(r.version for r in catalogue.releases(project))
-                raise CompatibilityError(f"{release} needs {requirement}; the marketplace has {project} {versions}, "
-                                         "none fits (marketplace packages are never taken from another index)")
-            chosen[project] = fitting[-1]
-            queue.append(fitting[-1])
-    return list(chosen.values())
-
-
 def problems(releases: Iterable[Release], manager: SkillsManager,
              robot_capabilities: Iterable[str] | None = None) -> list[str]:
     """Why the releases cannot be installed here: core version, robot capabilities, skill clashes."""
@@ -131,38 +92,114 @@ def problems(releases: Iterable[Release], manager: SkillsManager,
     return found
 
 
-def download(index: Index, releases: Sequence[Release], target: Path, say: Say = print) -> list[Path]:
-    """Fetch each wheel into ``target`` and check its sha256 against the index page and catalogue."""
+class _Verified:
+    """Each release's page entry and metadata, read from the index once and checked."""
+
+    def __init__(self, index: Index) -> None:
+        self.index = index
+        self._pages: dict[str, dict[str, IndexedFile]] = {}
+        self._metadata: dict[str, WheelMetadata] = {}
+
+    def entry(self, release: Release) -> IndexedFile:
+        if release.project not in self._pages:
+            self._pages[release.project] = self.index.project_files(release.project)
+        listed = self._pages[release.project].get(release.wheel)
+        if listed is None:
+            raise IntegrityError(f"{self.index.url(SIMPLE + '/' + release.project + '/')}: does not list "
+                                 f"{release.wheel}")
+        check_hash(listed.sha256, release.sha256, f"{release.wheel}: the catalogue and the index page disagree;")
+        return listed
+
+    def metadata(self, release: Release) -> WheelMetadata:
+        """The wheel's METADATA (PEP 658 file, hash from the page), checked against the catalogue."""
+        if release.wheel in self._metadata:
+            return self._metadata[release.wheel]
+        listed = self.entry(release)
+        relative = release.wheel_path + ".metadata"
+        if listed.metadata_sha256 is None:
+            raise IntegrityError(f"{self.index.url(relative)}: the index page gives no metadata hash for "
+                                 f"{release.wheel}")
+        data = self.index.read(relative, what="the wheel's metadata")
+        check_hash(listed.metadata_sha256, sha256_of(data), self.index.url(relative))
+        found = parse_metadata(data, self.index.url(relative))
+        _agree(release, found, self.index.url(relative))
+        self._metadata[release.wheel] = found
+        return found
+
+
+def _agree(release: Release, found: WheelMetadata, where: str) -> None:
+    """The catalogue says what the wheel's metadata says, or the index was edited in part."""
+    pairs = [("name", release.project, found.project), ("version", str(Version(release.version)), found.version),
+             ("requires_dist", requirement_texts(release.requires_dist), requirement_texts(found.requires_dist)),
+             ("requires_python", release.requires_python, found.requires_python)]
+    for name, catalogue, wheel in pairs:
+        if catalogue != wheel:
+            raise IntegrityError(f"{where}: the catalogue and the wheel's metadata disagree on {name} "
+                                 f"(catalogue: {catalogue}, wheel: {wheel}); not installed")
+
+
+def download(index: Index, releases: Sequence[Release], target: Path, say: Say = print,
+             verified: _Verified | None = None) -> list[Path]:
+    """Fetch each wheel into ``target`` (never more than the catalogue's size) and check its sha256
+    against the index page and catalogue, and its METADATA against the published metadata."""
+    verified = verified or _Verified(index)
     files = []
     for release in releases:
-        name, version, *_ = parse_wheel_filename(release.wheel)
-        if name != release.project or version != Version(release.version):
-            raise IntegrityError(f"{release}: the catalogue names the wheel {release.wheel}, which is another package")
-        listed = index.project_hashes(release.project).get(release.wheel)
-        if listed is None:
-            raise IntegrityError(f"{index.url('simple/' + release.project + '/')}: does not list {release.wheel}")
-        check_hash(listed, release.sha256, f"{release.wheel}: the catalogue and the index page disagree;")
+        listed = verified.entry(release)
         path = target / release.wheel
-        size = f"{release.size / 1024:.0f} KiB"
-        say(f"downloading {release.wheel} ({size}) from {index}")
-        actual = index.download(release.wheel_path, path)
-        check_hash(listed, actual, index.url(release.wheel_path))
+        say(f"downloading {release.wheel} ({release.size / 1024:.0f} KiB) from {index}")
+        actual = index.download(release.wheel_path, path, limit=release.size,
+                                what=f"the wheel (the catalogue says {release.size} bytes)")
+        check_hash(listed.sha256, actual, index.url(release.wheel_path))
+        if read_wheel_metadata(path) != verified.metadata(release).raw:
+            raise IntegrityError(f"{index.url(release.wheel_path)}: its METADATA differs from the published "
+                                 f"{release.wheel}.metadata; not installed")
         files.append(path)
     return files
 
 
-def pip_install(files: Sequence[Path], say: Say = print, python: str = sys.executable) -> None:
-    """One pip call with the verified local wheels; raises with pip's own words on failure."""
-    command = [python, "-m", "pip", "install", "--disable-pip-version-check", "--no-input", *map(str, files)]
-    say(f"installing with pip: {' '.join(p.name for p in files)}")
-    try:
-        result = subprocess.run(command, capture_output=True, text=True, timeout=PIP_TIMEOUT)
-    except subprocess.TimeoutExpired as error:
-        raise MarketError(f"pip did not finish within {PIP_TIMEOUT} s; nothing was installed") from error
+def _constraints(catalogue: Catalogue, resolution: Resolution, named: set[str]) -> list[str]:
+    """Pins that keep pip from taking a marketplace name, or replacing a reserved one, elsewhere.
+
+    Installed reserved distributions and the kept marketplace packages stay at their
+    versions; a marketplace name this install does not take from the marketplace
+    cannot be installed at all (``<0`` allows no version): pip then refuses instead
+    of finding it on another index.
+    """
+    taking = {r.project for r in resolution.releases}
+    lines = []
+    for project in sorted((set(catalogue.projects) | RESERVED) - taking - named):
+        version = installed_version(project)
+        if version is not None:
+            lines.append(f"{project}=={version}")
+        elif project in catalogue.projects:
+            lines.append(f"{project}<0")
+    return lines
+
+
+def pip_install(files: Sequence[tuple[Release, Path]], constraints: Sequence[str] = (), say: Say = print,
+                python: str = sys.executable) -> None:
+    """One pip call with the verified local wheels (pinned by hash); raises with pip's words on failure."""
+    requirements = [f"{r.name} @ {p.resolve().as_uri()}#sha256={r.sha256}" for r, p in files]
+    with tempfile.TemporaryDirectory(prefix="repac-pip-") as tmp:
+        pins = Path(tmp, "constraints.txt")
+        pins.write_text("".join(line + "\n" for line in constraints), encoding="utf-8")
+        command = [python, "-m", "pip", "install", "--disable-pip-version-check", "--no-input",
+                   "-c", str(pins), *requirements]
+        say(f"installing with pip: {' '.join(p.name for _, p in files)}")
+        try:
+            result = subprocess.run(command, capture_output=True, text=True, timeout=PIP_TIMEOUT)
+        except subprocess.TimeoutExpired as error:
+            raise MarketError(f"pip did not finish within {PIP_TIMEOUT} s; nothing was installed") from error
     if result.returncode != 0:
         tail = "\n    ".join((result.stdout + result.stderr).strip().splitlines()[-15:])
         raise MarketError(f"pip refused the installation (exit {result.returncode}); pip installs all or nothing:"
                           f"\n    {tail}")
+
+
+def _named(catalogue: Catalogue, specs: Sequence[str]) -> set[str]:
+    """The projects the user named as packages (a skill's name names no package)."""
+    return {canonicalize_name(name) for name, _ in map(parse_spec, specs) if catalogue.releases(name)}
 
 
 def install(specs: Sequence[str], index: Index, manager: SkillsManager | None = None,
@@ -174,18 +211,23 @@ def install(specs: Sequence[str], index: Index, manager: SkillsManager | None = 
         manager.load()
     catalogue = Catalogue.load(index)
     wanted = [choose(catalogue, spec) for spec in specs]
-    releases = resolve(catalogue, wanted)
+    named = _named(catalogue, specs)
+    verified = _Verified(index)
+    resolution = resolve(catalogue, wanted, verified.metadata, named)
+    releases = resolution.releases
     found = problems(releases, manager, robot_capabilities)
     if found:
         raise CompatibilityError("not installed:\n  " + "\n  ".join(found))
+    for note in resolution.notes:
+        say(note)
     for release in releases:
         skills = ", ".join(s.name for s in release.skills) or "no skills"
-        say(f"{release}: {skills} (needs repac{release.requires_core or ' any'})")
-    if dry_run:
+        say(printable(f"{release}: {skills} (needs repac{release.requires_core or ' any'})"))
+    if dry_run or not releases:
         return releases
     with tempfile.TemporaryDirectory(prefix="repac-install-") as tmp:
-        files = download(index, releases, Path(tmp), say)
-        pip_install(files, say)
+        files = download(index, releases, Path(tmp), say, verified)
+        pip_install(list(zip(releases, files)), _constraints(catalogue, resolution, named), say)
     check_installed(releases)
     return releases
 

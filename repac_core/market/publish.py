@@ -7,7 +7,6 @@ are added in one atomic step. Any refusal leaves the index as it was.
 
 from __future__ import annotations
 
-import email.parser
 import json
 import shutil
 import subprocess
@@ -15,18 +14,21 @@ import sys
 import tempfile
 import tomllib
 import zipfile
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 
 from packaging.requirements import InvalidRequirement, Requirement
 from packaging.utils import canonicalize_name
-from packaging.version import InvalidVersion, Version
+from packaging.version import InvalidVersion
 
 from .catalogue import Catalogue, Release
 from .errors import MarketError, PublishError
 from .index import CATALOGUE, SIMPLE, Index, IndexWriter, locked, project_page, root_page, sha256_of
+from .names import RESERVED, is_reserved
+from .recover import recover
+from .wheelmeta import parse_metadata, read_wheel_metadata
 
 Say = Callable[[str], None]
 _IGNORED = shutil.ignore_patterns("build", "dist", "*.egg-info", "__pycache__", ".git", ".nox", ".venv",
@@ -71,11 +73,10 @@ def build_wheel(source: Path, out: Path, isolation: bool = True) -> Path:
 
 def read_metadata(wheel: Path) -> bytes:
     """The wheel's ``*.dist-info/METADATA``."""
-    with zipfile.ZipFile(wheel) as archive:
-        names = [n for n in archive.namelist() if n.count("/") == 1 and n.endswith(".dist-info/METADATA")]
-        if len(names) != 1:
-            raise PublishError(wheel.name, "the wheel has no (or more than one) .dist-info/METADATA")
-        return archive.read(names[0])
+    try:
+        return read_wheel_metadata(wheel)
+    except MarketError as error:
+        raise PublishError(wheel.name, str(error)) from error
 
 
 def describe_wheel(wheel: Path, work: Path) -> dict:
@@ -95,35 +96,39 @@ def describe_wheel(wheel: Path, work: Path) -> dict:
     return json.loads(out.read_text(encoding="utf-8"))
 
 
-def inspect(source: Path, work: Path, isolation: bool = True, allow_no_skills: bool = False) -> Built:
+def inspect(source: Path, work: Path, isolation: bool = True, allow_no_skills: bool = False,
+            allow_reserved: bool = False) -> Built:
     """Build and describe one package; raises :class:`PublishError` with the reason."""
     wheel = build_wheel(source, work, isolation)
     metadata = read_metadata(wheel)
-    headers = email.parser.BytesParser().parsebytes(metadata, headersonly=True)
-    name, version = headers.get("Name", ""), headers.get("Version", "")
-    label = f"{name} {version} ({source})"
     try:
-        Version(version)
-    except InvalidVersion as error:
-        raise PublishError(label, f"version {version!r} is not a PEP 440 version") from error
+        meta = parse_metadata(metadata, wheel.name)
+    except MarketError as error:
+        raise PublishError(f"{wheel.name} ({source})", str(error)) from error
+    label = f"{meta.name} {meta.version} ({source})"
+    reserved = is_reserved(meta.name)
+    if reserved and not allow_reserved:
+        raise PublishError(label, f"{meta.name!r} is a reserved name ({', '.join(sorted(RESERVED))}): a package "
+                                  "of that name would replace the core or an installer on every robot; publish it "
+                                  "with --allow-reserved only if it is that project")
     found = describe_wheel(wheel, work)
     if found.get("problems"):
         raise PublishError(label, "; ".join(found["problems"]))
-    if not found.get("entry_points"):
+    if not found.get("entry_points") and not reserved:
         raise PublishError(label, "it has no entry point in the 'repac' group, so repac would never load it "
                                   "(add [project.entry-points.repac] to its pyproject.toml)")
     provides = found.get("provides", {})
-    if not found.get("skills") and not (allow_no_skills and provides):
+    if not found.get("skills") and not (allow_no_skills and provides) and not reserved:
         what = "; ".join(f"{k}: {', '.join(v)}" for k, v in provides.items())
         hint = f" (it registers {what}: publish it with --allow-no-skills to offer it as a supporting plugin)" \
             if what else ""
         raise PublishError(label, f"the package registers no skills{hint}")
-    requires = tuple(headers.get_all("Requires-Dist") or ())
+    requires = [str(r) for r in meta.requires_dist]
     data = wheel.read_bytes()
     release = Release.from_dict({
-        "name": name, "version": version, "summary": headers.get("Summary", ""), "wheel": wheel.name,
+        "name": meta.name, "version": meta.version, "summary": meta.summary, "wheel": wheel.name,
         "sha256": sha256_of(data), "size": len(data), "requires_core": requires_core(requires),
-        "requires_python": headers.get("Requires-Python", ""), "requires_dist": list(requires),
+        "requires_python": meta.requires_python, "requires_dist": requires,
         "skills": found.get("skills", []), "provides": provides,
         "published": datetime.now(UTC).isoformat(timespec="seconds"),
     }, label)
@@ -176,13 +181,19 @@ def _check_skills_new(catalogue: Catalogue, release: Release, label: str) -> Non
 
 
 def publish(paths: Sequence[str | Path], index: Index, say: Say = print, isolation: bool = True,
-            allow_no_skills: bool = False, skip_existing: bool = False) -> list[Release]:
-    """Publish every package in ``paths`` into the folder index, all or none."""
+            allow_no_skills: bool = False, skip_existing: bool = False,
+            allow_reserved: bool = False) -> list[Release]:
+    """Publish every package in ``paths`` into the folder index, all or none.
+
+    ``allow_reserved``: also a package of a reserved name (the core, pip, ...; see
+    :data:`~repac_core.market.names.RESERVED`), which needs no ``repac`` entry point.
+    """
     root = index.path
     if not root.exists():
         say(f"creating a new marketplace index at {root}")
     with tempfile.TemporaryDirectory(prefix="repac-publish-") as tmp, locked(root):
         catalogue = Catalogue.load(index)
+        interrupted = recover(root, catalogue, say)
         built: list[Built] = []
         for number, path in enumerate(paths, 1):
             source, step = Path(path).resolve(), f"[{number}/{len(paths)}]"
@@ -194,7 +205,7 @@ def publish(paths: Sequence[str | Path], index: Index, say: Say = print, isolati
             if known and _already_published(catalogue, known, f"{known} ({source})", skip_existing, say, step):
                 continue  # known before building: skipped (or refused) without a build
             say(f"{step} building {source} ...")
-            item = inspect(source, Path(tmp, str(number)), isolation, allow_no_skills)
+            item = inspect(source, Path(tmp, str(number)), isolation, allow_no_skills, allow_reserved)
             release = item.release
             label = f"{release} ({source})"
             if _already_published(catalogue, release, label, skip_existing, say, step):
@@ -204,21 +215,25 @@ def publish(paths: Sequence[str | Path], index: Index, say: Say = print, isolati
             built.append(item)
             skills = ", ".join(s.name for s in release.skills) or "no skills"
             say(f"{step} {release}: {skills}")
-        if built:
-            _write(root, catalogue, built)
+        if built or interrupted:
+            _write(root, catalogue, built, interrupted)
     for item in built:
         say(f"published {item.release} -> {root / item.release.wheel_path}")
     return [b.release for b in built]
 
 
-def _write(root: Path, catalogue: Catalogue, built: list[Built]) -> None:
+def _write(root: Path, catalogue: Catalogue, built: list[Built], rewrite: Iterable[str] = ()) -> None:
+    """Stage every new file and the pages of the projects they (or a recovery) touch, then commit."""
     writer = IndexWriter(root)
     try:
         for item in built:
             release = item.release
             writer.stage(release.wheel_path, item.wheel.read_bytes(), new=True)
             writer.stage(release.wheel_path + ".metadata", item.metadata, new=True)
-        for project in sorted({b.release.project for b in built}):
+        for project in sorted({b.release.project for b in built} | set(rewrite)):
+            if project not in catalogue.projects:  # only an interrupted first publish had it
+                (root / SIMPLE / project / "index.html").unlink(missing_ok=True)
+                continue
             files = [{"name": r.wheel, "sha256": r.sha256, "requires_python": r.requires_python,
                       "metadata_sha256": sha256_of(_metadata_of(root, r, built))}
                      for r in catalogue.projects[project]]
