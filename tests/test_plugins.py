@@ -6,7 +6,11 @@ A broken plugin is reported with its distribution, version and reason; the rest 
 from __future__ import annotations
 
 import inspect
+import os
 import re
+import subprocess
+import sys
+import textwrap
 from pathlib import Path
 
 import pytest
@@ -120,3 +124,45 @@ def test_each_broken_plugin_has_an_entry_point_in_the_disable_list(package):
     text = (ROOT / "tests" / "plugins" / package / "pyproject.toml").read_text()
     entry = re.search(r"\[project.entry-points.repac\]\n(\w+) =", text).group(1)
     assert entry in BROKEN_ENTRY_POINTS.split(",")
+
+
+def _distribution(site: Path, name: str, requires: list[str]) -> None:
+    """An installed distribution as pip lays it out: a module and its .dist-info."""
+    module = name.replace("-", "_")
+    (site / f"{module}.py").write_text(textwrap.dedent(f"""\
+        from repac_core import PrimitiveSkill, SkillDescription, hookimpl
+
+        class Skill(PrimitiveSkill):
+            description = SkillDescription({module!r}, "a skill of {name}")
+
+        @hookimpl
+        def repac_register_skills(register):
+            register(Skill)
+        """))
+    info = site / f"{module}-1.0.dist-info"
+    info.mkdir()
+    headers = "".join(f"Requires-Dist: {r}\n" for r in requires)
+    (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {name}\nVersion: 1.0\n{headers}\n")
+    (info / "entry_points.txt").write_text(f"[repac]\n{module} = {module}\n")
+
+
+def test_core_requirements_are_read_as_pep_508_extras_and_markers_included(tmp_path):
+    site = tmp_path / "site"
+    site.mkdir()
+    cases = {"req-extras": ["numpy>=1", "repac[cell] >=0.1, <1"],            # loads
+             "req-marker-here": ['repac>=0.1; python_version >= "3"'],      # applies: loads
+             "req-marker-not-here": ['repac>=99; python_version < "3"'],    # does not apply: loads
+             "req-extra-only": ['repac>=99; extra == "dev"'],               # only for its own extra: loads
+             "req-too-new": ['repac[cell]>=99'],
+             "req-malformed": ["repac>=0.1;;"]}
+    for name, requires in cases.items():
+        _distribution(site, name, requires)
+    script = ("from repac_core import SkillsManager\nm = SkillsManager(); r = m.load()\n"
+              "print(sorted(n for n in m.skills if n.startswith('req_')))\n"
+              "for row in r.failures: print('FAILED', row.distribution, row.reason)\n")
+    env = {**os.environ, "PYTHONPATH": str(site)}
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=300,
+                         check=True).stdout
+    assert "['req_extra_only', 'req_extras', 'req_marker_here', 'req_marker_not_here']" in out, out
+    assert "FAILED req-too-new needs repac>=99, installed is 0.1.0" in out
+    assert "FAILED req-malformed invalid repac requirement 'repac>=0.1;;': Expected" in out

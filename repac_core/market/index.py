@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import hashlib
 import html
+import itertools
 import os
 import re
 import tempfile
@@ -25,7 +26,7 @@ import time
 import urllib.error
 import urllib.parse
 import urllib.request
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -101,22 +102,27 @@ class Index:
 
     def read(self, relative: str, limit: int = MAX_PAGE, what: str = "the file") -> bytes:
         """The bytes of ``relative``, at most ``limit`` of them; errors name the index and the file."""
-        chunks: list[bytes] = []
-        self._copy(relative, chunks.append, limit, what)
-        return b"".join(chunks)
+        return b"".join(self._chunks(relative, limit, what))
 
     def download(self, relative: str, target: Path, limit: int, what: str = "the wheel") -> str:
-        """Copy ``relative`` (at most ``limit`` bytes) to ``target``; returns the sha256 of what was written."""
-        digest = hashlib.sha256()
-        with open(target, "wb") as out:
-            def write(chunk: bytes) -> None:
-                digest.update(chunk)
-                out.write(chunk)
+        """Copy ``relative`` (at most ``limit`` bytes) to ``target``; returns the sha256 of what was written.
 
-            self._copy(relative, write, limit, what)
+        ``target`` is created only once the source is open and checked.
+        """
+        digest = hashlib.sha256()
+        chunks = self._chunks(relative, limit, what)
+        try:
+            first = next(chunks, b"")
+            with open(target, "wb") as out:
+                for chunk in itertools.chain((first,), chunks):
+                    digest.update(chunk)
+                    out.write(chunk)
+        finally:
+            chunks.close()
         return digest.hexdigest()
 
-    def _copy(self, relative: str, write: Callable[[bytes], Any], limit: int, what: str) -> None:
+    def _chunks(self, relative: str, limit: int, what: str) -> Iterator[bytes]:
+        """The file's bytes as they arrive, stopped at ``limit`` bytes or ``total_timeout`` seconds."""
         deadline = time.monotonic() + self.total_timeout
         done = 0
         with self._open(relative) as (stream, size):
@@ -128,7 +134,7 @@ class Index:
                 if done > limit:
                     raise IntegrityError(f"{self.url(relative)}: {what} is larger than the {limit} bytes "
                                          f"allowed: stopped after {done} bytes")
-                write(chunk)
+                yield chunk
                 if time.monotonic() > deadline:
                     raise MarketError(f"{self.url(relative)}: {what} took longer than {self.total_timeout:g} s "
                                       f"to read ({done} bytes so far): stopped (${TOTAL_TIMEOUT_ENV} sets the "

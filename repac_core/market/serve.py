@@ -8,8 +8,9 @@ Robots point ``--index`` (or ``$REPAC_INDEX``) at the URL it prints; pip can use
   starting with a dot (the lock, ``.interrupted/``, temporary files), no listings;
 - each connection is closed after ``idle_timeout`` seconds without a request byte;
 - a fixed pool of ``workers`` threads serves the connections; past ``workers`` busy
-  and as many waiting, a new connection is closed at once, so a flood of idle
-  clients costs a bounded number of threads, not one each.
+  and as many waiting, a new connection waits (in the kernel's backlog) for at most
+  ``idle_timeout`` seconds and is then closed, so a flood of idle clients costs a
+  bounded number of threads, not one each.
 """
 
 from __future__ import annotations
@@ -77,14 +78,15 @@ class _Handler(http.server.SimpleHTTPRequestHandler):
 class MarketServer(http.server.HTTPServer):
     """An HTTP server whose connections are served by a bounded pool of threads."""
 
-    def __init__(self, address: tuple[str, int], handler: type[_Handler], workers: int) -> None:
+    def __init__(self, address: tuple[str, int], handler: Any, workers: int, idle_timeout: float) -> None:
         super().__init__(address, handler)
+        self.idle_timeout = idle_timeout
         self.pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="repac-market")
         self._slots = threading.BoundedSemaphore(2 * workers)  # busy + waiting
 
     def process_request(self, request: Any, client_address: Any) -> None:
-        if not self._slots.acquire(blocking=False):
-            self.shutdown_request(request)  # full: refused at once, costs no thread
+        if not self._slots.acquire(timeout=self.idle_timeout):
+            self.shutdown_request(request)  # still full: refused, it costs no thread
             return
         self.pool.submit(self._serve, request, client_address)
 
@@ -113,7 +115,7 @@ def make_server(index: Index, port: int = 0, host: str = HOST, idle_timeout: flo
         return handler(*args, directory=str(root), **kwargs)
 
     try:
-        server = MarketServer((host, port), bound, workers)  # type: ignore[arg-type]
+        server = MarketServer((host, port), bound, workers, idle_timeout)
     except OSError as error:
         raise MarketError(f"cannot serve on {host}:{port}: {error.strerror or error}") from error
     return server

@@ -1,4 +1,9 @@
-"""The installed skills: load report (what loaded, what did not and why) and descriptions."""
+"""The installed skills: load report (what loaded, what did not and why) and descriptions.
+
+Names, reasons and descriptions come from installed packages, many of them from the
+marketplace: every text goes through the core's :func:`~repac_core.market.text.printable`
+(no escape or control character) before it is HTML-escaped into the page.
+"""
 
 from __future__ import annotations
 
@@ -6,16 +11,21 @@ import html
 from typing import Any
 
 import ipywidgets as W
+from repac_core.market.text import printable
 from repac_core.showing import format_description
 
 
+def _escape(text: object) -> str:
+    return html.escape(printable(text))
+
+
 def _table(rows: list[tuple[str, ...]], header: tuple[str, ...], css_class: str) -> str:
-    head = "".join(f"<th style='text-align:left;padding:2px 8px'>{html.escape(h)}</th>" for h in header)
+    head = "".join(f"<th style='text-align:left;padding:2px 8px'>{_escape(h)}</th>" for h in header)
     body = []
     for row in rows:
         failed = "failed" in row
         style = " style='color:#b00020'" if failed else ""
-        body.append(f"<tr{style}>" + "".join(f"<td style='padding:2px 8px'>{html.escape(str(c))}</td>"
+        body.append(f"<tr{style}>" + "".join(f"<td style='padding:2px 8px'>{_escape(c)}</td>"
                                              for c in row) + "</tr>")
     return f"<table class='{css_class}'><thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody></table>"
 
@@ -48,5 +58,5 @@ class SkillsView:
         text = format_description(self.manager.describe(name))
         entry = self.manager.skills[name]
         origin = f"{entry.plugin.distribution} {entry.plugin.version}".strip()
-        self.description.value = (f"<div class='repac-skill-description'><small>from {html.escape(origin)}</small>"
-                                  f"<pre style='font-size:11px;line-height:1.25'>{html.escape(text)}</pre></div>")
+        self.description.value = (f"<div class='repac-skill-description'><small>from {_escape(origin)}</small>"
+                                  f"<pre style='font-size:11px;line-height:1.25'>{_escape(text)}</pre></div>")
