@@ -211,9 +211,10 @@ def test_serve_drops_idle_connections_and_bounds_its_threads(index):
     with serving(server) as url:
         port = int(url.rsplit(":", 1)[1].rstrip("/"))
         threads_before = threading.active_count()
-        idle = [socket.create_connection(("127.0.0.1", port), timeout=30) for _ in range(8)]
+        # Two workers, four slots: two idle connections hold the workers, a third waits with our request.
+        idle = [socket.create_connection(("127.0.0.1", port), timeout=30) for _ in range(3)]
         try:
-            status, _ = _get(url, "/catalogue.json")  # served once idle ones are dropped
+            status, _ = _get(url, "/catalogue.json")  # served once the idle ones are dropped
             assert status == 200
             assert threading.active_count() <= threads_before + 2  # the pool, not a thread each
             for sock in idle:  # each one closed by the server after its idle time (or refused)
@@ -238,7 +239,7 @@ def test_a_trickling_server_is_cut_at_the_total_time_limit(index, tmp_path):
             pass
 
     with serving(hostile(index, wheel=trickle)) as url:
-        with pytest.raises(MarketError, match=r"the wheel took longer than 2 s to read \(\d+ bytes so far\): "
+        with pytest.raises(MarketError, match=r"the wheel \(the catalogue says \d+ bytes\) took longer than 2 s to read \(\d+ bytes so far\): "
                                               r"stopped \(\$REPAC_DOWNLOAD_TIMEOUT sets the limit\)"):
             download(Index(url, timeout=5, total_timeout=2), [lego(index)], tmp_path, say=lambda _: None)
 
@@ -290,7 +291,7 @@ HOSTILE_TEXT = "\x1b[2J\x1b[31mred\x1b[0m \x1b]8;;http://example.invalid/\x07lin
 
 
 def test_printable_strips_escapes_links_and_controls():
-    assert printable(HOSTILE_TEXT) == "red link 2Jevil"
+    assert printable(HOSTILE_TEXT) == "red link evil"
     assert printable("two\nlines\tand\x00nul") == "two\nlines\tandnul"
     assert printable("two\nlines\t!", keep_lines=False) == "two lines !"
 

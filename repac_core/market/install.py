@@ -233,16 +233,32 @@ def install(specs: Sequence[str], index: Index, manager: SkillsManager | None = 
 
 
 def check_installed(releases: Sequence[Release]) -> SkillsManager:
-    """A fresh skills manager must now find every installed skill (no file edited)."""
+    """A fresh skills manager must now find every installed skill (no file edited).
+
+    A package this process had imported before (an upgrade) keeps its old modules
+    here; its skills are then checked in a new interpreter, as the next start sees them.
+    """
     importlib.invalidate_caches()
     manager = SkillsManager()
     report = manager.load()
     missing = [(r, s.name) for r in releases for s in r.skills if s.name not in manager.skills]
     if missing:
+        elsewhere = _skills_in_new_process()
         reasons = {row.name: row.reason for row in report.failures}
-        details = "; ".join(f"{s} ({r}): {reasons.get(s, 'not registered')}" for r, s in missing)
-        raise MarketError(f"installed, but the skills manager does not load: {details}")
+        still = [(r, s) for r, s in missing if s not in elsewhere]
+        if still:
+            details = "; ".join(f"{s} ({r}): {reasons.get(s, 'not registered')}" for r, s in still)
+            raise MarketError(f"installed, but the skills manager does not load: {details}")
     return manager
+
+
+def _skills_in_new_process(python: str = sys.executable) -> set[str]:
+    script = "from repac_core import SkillsManager\nm = SkillsManager(); m.load()\nprint('\\n'.join(m.skills))\n"
+    try:
+        result = subprocess.run([python, "-c", script], capture_output=True, text=True, timeout=PIP_TIMEOUT)
+    except subprocess.TimeoutExpired:
+        return set()
+    return set(result.stdout.split()) if result.returncode == 0 else set()
 
 
 def robot_capabilities_of(manager: SkillsManager, config_path: str | None) -> tuple[Any, str]:
