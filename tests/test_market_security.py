@@ -11,6 +11,7 @@ from __future__ import annotations
 import http.client
 import http.server
 import json
+import re
 import shutil
 import socket
 import subprocess
@@ -175,6 +176,17 @@ def test_a_catalogue_cannot_name_a_file_outside_the_index(index, tmp_path):
     with pytest.raises(IntegrityError, match="not a file inside the marketplace index"):
         download(Index(root), [lego(root)], target, say=lambda _: None)
     assert not list(target.iterdir())
+
+
+def test_a_malformed_requirement_in_the_catalogue_is_one_clean_message(index, tmp_path):
+    root = copy_index(index, tmp_path)
+    data = json.loads((root / "catalogue.json").read_text())
+    data["packages"]["repac-skills-lego"]["releases"][0]["requires_dist"] = ["\x1b[2Jother;;"]
+    (root / "catalogue.json").write_text(json.dumps(data))
+    quoted = re.escape("(repac-skills-lego 0.1.0): requires_dist '\\x1b[2Jother;;': Expected package name")
+    with pytest.raises(IntegrityError, match=quoted) as error:
+        Catalogue.load(Index(root))
+    assert "\x1b" not in str(error.value)
 
 
 def _get(url: str, path: str) -> tuple[int, bytes]:

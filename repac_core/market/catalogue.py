@@ -119,9 +119,22 @@ class Release:
             raise IntegrityError(f"{where}: size or sha256 malformed")
         return cls(data["name"], data["version"], str(data.get("summary", "")), data["wheel"],
                    data["sha256"].lower(), size, str(data.get("requires_core", "")),
-                   str(data.get("requires_python", "")), tuple(map(str, _list(data, "requires_dist", where))),
+                   str(data.get("requires_python", "")), _requirements(data, where),
                    tuple(skills), {k: tuple(map(str, v)) for k, v in provides.items()},
                    str(data.get("published", "")))
+
+
+def _requirements(data: Mapping[str, Any], where: str) -> tuple[str, ...]:
+    """``requires_dist``, each a valid PEP 508 requirement (browsing parses them)."""
+    from packaging.requirements import InvalidRequirement, Requirement
+
+    texts = tuple(map(str, _list(data, "requires_dist", where)))
+    for text in texts:
+        try:
+            Requirement(text)
+        except InvalidRequirement as error:
+            raise IntegrityError(f"{where}: requires_dist {text!r}: {error}") from error
+    return texts
 
 
 def _list(data: Mapping[str, Any], key: str, where: str) -> list[Any]:

@@ -6,7 +6,16 @@ from ..errors import RepacError
 
 
 class MarketError(RepacError):
-    """A marketplace operation was refused or failed; the index is as it was."""
+    """A marketplace operation was refused or failed; the index is as it was.
+
+    Messages quote catalogue text (names, versions, requirements): they are made
+    printable here, so no escape sequence from an index reaches the terminal.
+    """
+
+    def __init__(self, *args: object) -> None:
+        from .text import printable
+
+        super().__init__(*(printable(a) if isinstance(a, str) else a for a in args))
 
 
 class PublishError(MarketError):

@@ -16,6 +16,7 @@ Robots point ``--index`` (or ``$REPAC_INDEX``) at the URL it prints; pip can use
 from __future__ import annotations
 
 import http.server
+import socket
 import sys
 import threading
 import urllib.parse
@@ -83,11 +84,15 @@ class MarketServer(http.server.HTTPServer):
         self.idle_timeout = idle_timeout
         self.pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="repac-market")
         self._slots = threading.BoundedSemaphore(2 * workers)  # busy + waiting
+        self._open: set[Any] = set()  # connections accepted and not yet closed
+        self._lock = threading.Lock()
 
     def process_request(self, request: Any, client_address: Any) -> None:
         if not self._slots.acquire(timeout=self.idle_timeout):
             self.shutdown_request(request)  # still full: refused, it costs no thread
             return
+        with self._lock:
+            self._open.add(request)
         self.pool.submit(self._serve, request, client_address)
 
     def _serve(self, request: Any, client_address: Any) -> None:
@@ -96,12 +101,22 @@ class MarketServer(http.server.HTTPServer):
         except Exception:  # noqa: BLE001 - one broken connection never stops the server
             self.handle_error(request, client_address)
         finally:
+            with self._lock:
+                self._open.discard(request)
             self.shutdown_request(request)
             self._slots.release()
 
     def server_close(self) -> None:
+        """Stop listening and end every connection now: a slow client never holds up the exit."""
         super().server_close()
         self.pool.shutdown(wait=False, cancel_futures=True)
+        with self._lock:
+            connections, self._open = list(self._open), set()
+        for request in connections:  # wakes the handler's blocked read; the handler closes the socket
+            try:
+                request.shutdown(socket.SHUT_RDWR)
+            except OSError:
+                pass
 
 
 def make_server(index: Index, port: int = 0, host: str = HOST, idle_timeout: float = IDLE_TIMEOUT,
