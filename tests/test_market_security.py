@@ -152,6 +152,11 @@ def test_install_never_replaces_a_reserved_or_foreign_distribution_unless_named(
     # Named, the package replaces it.
     clean_venv.run("repac", "market", "install", "repac-skills-basic", "needy", "--index", str(root), check=True)
     assert {"repac-skills-basic==0.2.0", "repac-skills-needs==0.1.0", "repac==0.1.0"} <= clean_venv.installed()
+    # Now it came from the marketplace (pip's PEP 610 record holds the catalogue's sha256); the source one did not.
+    check = ("from repac_core.market.catalogue import Catalogue; from repac_core.market.index import Index; "
+             "from repac_core.market.resolve import from_marketplace as f; "
+             f"c = Catalogue.load(Index({str(root)!r})); print(f('repac-skills-basic', c), f('repac', c))")
+    assert clean_venv.run("python", "-c", check, check=True).stdout.split() == ["True", "False"]
 
 
 def test_a_catalogue_cannot_name_a_file_outside_the_index(index, tmp_path):

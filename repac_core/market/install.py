@@ -19,6 +19,7 @@ from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
+from packaging.specifiers import InvalidSpecifier, SpecifierSet
 from packaging.utils import canonicalize_name
 from packaging.version import InvalidVersion, Version
 
@@ -129,10 +130,15 @@ class _Verified:
 
 def _agree(release: Release, found: WheelMetadata, where: str) -> None:
     """The catalogue says what the wheel's metadata says, or the index was edited in part."""
+    try:
+        SpecifierSet(release.requires_python)
+    except InvalidSpecifier as error:
+        raise IntegrityError(f"{where}: the catalogue's requires_python {release.requires_python!r}: {error}") \
+            from error
     pairs = [("name", release.project, found.project), ("version", str(Version(release.version)), found.version),
              ("requires_dist", requirement_texts(release.requires_dist), requirement_texts(found.requires_dist)),
-             ("requires_python", release.requires_python, found.requires_python)]
-    for name, catalogue, wheel in pairs:
+             ("requires_python", str(SpecifierSet(release.requires_python)), str(SpecifierSet(found.requires_python)))]
+    for name, catalogue, wheel in pairs:  # each side in packaging's canonical spelling
         if catalogue != wheel:
             raise IntegrityError(f"{where}: the catalogue and the wheel's metadata disagree on {name} "
                                  f"(catalogue: {catalogue}, wheel: {wheel}); not installed")
