@@ -1,4 +1,4 @@
-"""Test, notebook, lint, benchmark, demo and publish sessions for repac (``nox -l`` lists them)."""
+"""Test, notebook, docs, lint, benchmark, demo and publish sessions for repac (``nox -l`` lists them)."""
 
 from __future__ import annotations
 
@@ -41,7 +41,7 @@ def ensure_chromium(session: nox.Session) -> None:
 def tests(session: nox.Session) -> None:
     """Run the test suite of the core and of every plugin."""
     ensure_chromium(session)
-    install_repac(session, "test")
+    install_repac(session, "test", "docs")  # tests/test_docs.py builds the site and runs its examples
     paths = ["tests", *(str((p / "tests").relative_to(ROOT)) for p in PLUGINS if (p / "tests").is_dir())]
     session.run("pytest", *(session.posargs or paths), env={"MUJOCO_GL": "egl"})
 
@@ -52,6 +52,13 @@ def notebooks(session: nox.Session) -> None:
     ensure_chromium(session)
     install_repac(session, "test")
     session.run("pytest", "plugins/repac-dashboard/tests", *session.posargs, env={"MUJOCO_GL": "egl"})
+
+
+@nox.session(default=False)
+def docs(session: nox.Session) -> None:
+    """Build the documentation site into site/ (offline, --strict); posargs go to mkdocs build."""
+    install_repac(session, "docs")
+    session.run("mkdocs", "build", "--strict", *session.posargs, env={"MUJOCO_GL": "egl", "NO_MKDOCS_2_WARNING": "1"})
 
 
 @nox.session(default=False)

@@ -35,6 +35,54 @@ DEFAULT_FILE = "repac.toml"
 
 
 @dataclass(frozen=True)
+class Key:
+    """One configuration key: its dotted path, type, default and meaning.
+
+    :data:`KEYS` is read by :func:`parse_config` (the ``[application]`` keys and their
+    defaults) and rendered by the documentation's configuration reference, so the keys
+    are written down once. The component keys are checked by each component's factory;
+    the docs' tests check that the factories accept exactly the keys listed here.
+    """
+
+    path: str
+    type: str
+    default: Any
+    meaning: str
+
+
+#: Every key of ``repac.toml`` that repac itself reads (a robot's own keys are its plugin's).
+KEYS: tuple[Key, ...] = (
+    Key("application.name", "str", "repac", "the application's name, shown in reports"),
+    Key("application.stage", "int", 1, "the expansion stage: 1 action plans, 2 adds the blackboard, "
+        "3 the knowledge base and the planner"),
+    Key("robot.name", "str", None, "a robot registered by a plugin (`repac skills list` shows them); "
+        "the other keys of `[robot]` go to its factory"),
+    Key("components.blackboard.path", "str", "repac-state.sqlite", "the SQLite file the blackboard "
+        "writes every transaction to; `:memory:` keeps nothing"),
+    Key("components.blackboard.aliases", "table", {}, "per skill, its object parameter names -> "
+        "the names on the board"),
+    Key("components.blackboard.subtypes", "table", {}, "object type -> parent type, so that a skill's "
+        "`location` object accepts a `storage_slot`"),
+    Key("components.knowledge_base.domain", "str", None, "the PDDL domain file (parsed with tarski)"),
+    Key("components.knowledge_base.symbols", "str", None, "the symbol map (YAML): blackboard "
+        "objects -> PDDL objects and atoms"),
+    Key("components.planner.backend", "str", "fast_downward", "the planner backend (a registered planner)"),
+    Key("components.planner.timeout", "float", 60.0, "seconds the backend may search"),
+    Key("components.planner.workdir", "str", None, "where the PDDL problem files are written "
+        "(default: a temporary folder)"),
+    Key("components.planner.refresh", "str", None, "a plan run to look at the world again before "
+        "replanning"),
+    Key("components.planner.attempts", "int", 3, "how often a mission is planned before it is given up"),
+)
+
+
+def section_keys(section: str) -> dict[str, Key]:
+    """The keys directly under ``section`` (``"application"``), by their last name."""
+    prefix = section + "."
+    return {k.path[len(prefix):]: k for k in KEYS if k.path.startswith(prefix) and "." not in k.path[len(prefix):]}
+
+
+@dataclass(frozen=True)
 class AppConfig:
     name: str = "repac"
     stage: int = 1
@@ -64,13 +112,14 @@ def parse_config(data: dict[str, Any], source: str = "<config>") -> AppConfig:
         if key not in ("application", "robot", "components"):
             raise fail(key, "unknown section (sections: application, robot, components)")
     app = _table(data, "application", fail)
+    known = section_keys("application")
     for key in app:
-        if key not in ("name", "stage"):
-            raise fail(f"application.{key}", "unknown key (keys: name, stage)")
-    stage = app.get("stage", 1)
+        if key not in known:
+            raise fail(f"application.{key}", f"unknown key (keys: {', '.join(known)})")
+    stage = app.get("stage", known["stage"].default)
     if isinstance(stage, bool) or stage not in STAGE_COMPONENTS:
         raise fail("application.stage", f"must be 1, 2 or 3, got {stage!r}")
-    name = app.get("name", "repac")
+    name = app.get("name", known["name"].default)
     if not isinstance(name, str):
         raise fail("application.name", "must be a string")
     robot = dict(_table(data, "robot", fail))

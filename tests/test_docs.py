@@ -1,0 +1,213 @@
+"""The documentation site: it builds offline with ``--strict``, and every example on it runs.
+
+Each page is one test: its code blocks run top to bottom, as a reader follows it, in
+a fresh working folder with its own virtual environment for shell commands:
+
+- ```` ```python ```` blocks run in one namespace per page (Sybil's evaluator), with
+  the working folder as the current directory and on ``sys.path``;
+- a block with ``title="PATH"`` (any language) is a file the reader writes: it is
+  written to PATH in the working folder, not run;
+- ```` ```console ```` blocks run each ``$ command`` with bash and compare what it
+  prints with the lines below it (``...`` matches anything, as in doctest); a command
+  may fail only when the expected output says ``error``;
+- ```` ```text ```` blocks are shown output that a neighbouring example checks.
+
+The shell commands run in a virtual environment made for the page whose
+site-packages extend this one's (a ``.pth`` file), so that ``pip install -e .`` in a
+tutorial installs into that environment only and never into the test run's. pip gets
+``PIP_NO_INDEX=1`` and ``PIP_NO_BUILD_ISOLATION=0`` there: the page's packages need
+nothing that is not installed already.
+"""
+
+from __future__ import annotations
+
+import doctest
+import os
+import re
+import subprocess
+import sys
+import sysconfig
+import venv
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
+PAGES = sorted(p for p in DOCS.rglob("*.md") if "_hooks" not in p.parts)
+
+sybil = pytest.importorskip("sybil", reason="the docs group is not installed (pip install sybil)")
+from sybil import Example  # noqa: E402
+from sybil.evaluators.python import PythonEvaluator  # noqa: E402
+from sybil.parsers.abstract import AbstractCodeBlockParser  # noqa: E402
+from sybil.parsers.markdown.lexers import DirectiveInHTMLCommentLexer, RawFencedCodeBlockLexer  # noqa: E402
+
+INFO = re.compile(r'(?P<language>[\w-]+)(?:[ \t]+title="(?P<title>[^"]+)")?[^\n]*$\n', re.MULTILINE)
+SHOWN = {"text"}  # shown output; never run
+
+
+class Page:
+    """The working folder and the shell environment of one page."""
+
+    def __init__(self, folder: Path) -> None:
+        self.folder = folder
+        self.env_path: Path | None = None
+
+    def shell_env(self) -> dict[str, str]:
+        if self.env_path is None:
+            self.env_path = _page_venv(self.folder.parent / "venv")
+        env = {k: v for k, v in os.environ.items() if not k.startswith(("PYTEST_", "PIP_", "VIRTUAL_ENV"))}
+        env.update(PATH=f"{self.env_path / 'bin'}{os.pathsep}{env.get('PATH', '')}", VIRTUAL_ENV=str(self.env_path),
+                   PIP_NO_INDEX="1", PIP_NO_BUILD_ISOLATION="0", PIP_DISABLE_PIP_VERSION_CHECK="1",
+                   MUJOCO_GL="egl", COLUMNS="100", PYTHONDONTWRITEBYTECODE="1")
+        env.pop("PYTHONPATH", None)
+        return env
+
+
+def _page_venv(path: Path) -> Path:
+    """A venv extending this interpreter's site-packages, with ``repac`` and ``pytest`` commands."""
+    venv.create(path, with_pip=False, symlinks=True)
+    inner = Path(sysconfig.get_path("purelib", vars={"base": str(path), "platbase": str(path)}))
+    outer = sysconfig.get_path("purelib")
+    (inner / "_repac_docs_outer.pth").write_text(f"import site; site.addsitedir({outer!r})\n")
+    python = path / "bin" / "python"
+    for command, module in (("repac", "repac_core.cli:main"), ("pytest", "pytest:console_main")):
+        name, func = module.split(":")
+        script = path / "bin" / command
+        script.write_text(f"#!{python}\nimport sys\nfrom {name} import {func}\nsys.exit({func}())\n")
+        script.chmod(0o755)
+    return path
+
+
+def _write_file(example: Example) -> None:
+    target = example.namespace["__page__"].folder / example.region.lexemes["title"]
+    target.parent.mkdir(parents=True, exist_ok=True)
+    target.write_text(str(example.parsed), encoding="utf-8")
+
+
+def _commands(text: str) -> list[tuple[str, str]]:
+    """``$ command`` lines (``\\`` continues one) and the output expected after each."""
+    pairs: list[tuple[str, list[str]]] = []
+    lines = text.splitlines()
+    index = 0
+    while index < len(lines):
+        line = lines[index]
+        if line.startswith("$ "):
+            command = line[2:]
+            while command.endswith("\\") and index + 1 < len(lines):
+                index += 1
+                command = command[:-1] + " " + lines[index].strip()
+            pairs.append((command, []))
+        elif pairs:
+            pairs[-1][1].append(line)
+        index += 1
+    return [(command, "\n".join(out).strip() + "\n") for command, out in pairs]
+
+
+def _run_console(example: Example) -> None:
+    page: Page = example.namespace["__page__"]
+    checker = doctest.OutputChecker()
+    for command, want in _commands(str(example.parsed)):
+        result = subprocess.run(["bash", "-c", command], cwd=page.folder, env=page.shell_env(), text=True,
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=600)
+        got = "\n".join(line.rstrip() for line in result.stdout.strip().splitlines()) + "\n"
+        where = f"{example.path}, line {example.line}: $ {command}"
+        if result.returncode != 0 and "error" not in want.lower():
+            raise AssertionError(f"{where}\nexited with {result.returncode}:\n{result.stdout}")
+        if want.strip() and not checker.check_output(want, got, doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE):
+            raise AssertionError(f"{where}\nexpected:\n{want}\ngot:\n{got}")
+
+
+class FencedBlocks(AbstractCodeBlockParser):
+    """Every fenced block of a page: run it, write it, or check that it may only be shown."""
+
+    language = "*"
+
+    def __init__(self) -> None:
+        super().__init__([RawFencedCodeBlockLexer(info_pattern=INFO)])
+        self.python = PythonEvaluator()
+
+    def __call__(self, document):  # noqa: ANN001, ANN204 - Sybil's parser protocol
+        for region in self.lexers(document):
+            language, title = region.lexemes["language"], region.lexemes.get("title")
+            region.parsed = region.lexemes["source"]
+            if title:
+                region.evaluator = _write_file
+            elif language == "python":
+                region.evaluator = self.python
+            elif language == "console":
+                region.evaluator = _run_console
+            elif language in SHOWN:
+                continue
+            else:
+                raise ValueError(f"{document.path}, line {document.line_column(region.start)}: a ```{language} "
+                                 "block that is neither run nor written: give it title=\"FILE\", or make it "
+                                 "python or console")
+            yield region
+
+
+def _parsers() -> list:
+    hidden = AbstractCodeBlockParser([DirectiveInHTMLCommentLexer(directive="invisible-code-block",
+                                                                  arguments="python")],
+                                     "python", PythonEvaluator())
+    return [FencedBlocks(), hidden]
+
+
+@pytest.mark.parametrize("page", PAGES, ids=[str(p.relative_to(DOCS)) for p in PAGES])
+def test_every_example_on_the_page_runs(page: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    folder = tmp_path / "work"
+    folder.mkdir()
+    monkeypatch.chdir(folder)
+    monkeypatch.syspath_prepend(str(folder))
+    monkeypatch.setenv("MUJOCO_GL", "egl")
+    document = sybil.Sybil(_parsers()).parse(page)
+    document.namespace["__page__"] = Page(folder)
+    try:
+        for example in document:
+            example.evaluate()
+    finally:
+        close = document.namespace.get("__cleanup__")
+        if callable(close):
+            close()
+
+
+def test_the_site_builds_strict_without_the_network(tmp_path: Path) -> None:
+    """``mkdocs build --strict`` with every proxy pointing nowhere, and no page needing the network."""
+    site = tmp_path / "site"
+    env = {**os.environ, "NO_MKDOCS_2_WARNING": "1", "MUJOCO_GL": "egl",
+           **{k: "http://127.0.0.1:9" for k in ("http_proxy", "https_proxy", "HTTP_PROXY", "HTTPS_PROXY")}}
+    env.pop("no_proxy", None), env.pop("NO_PROXY", None)
+    result = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "-d", str(site)], cwd=ROOT,
+                            env=env, text=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=600)
+    assert result.returncode == 0, result.stdout
+    remote = re.compile(r"""(?:src|href)=["'](?:https?:)?//[^"']+\.(?:js|css|woff2?|ttf|png|svg)\b""")
+    offenders = {str(p.relative_to(site)): remote.findall(p.read_text(encoding="utf-8"))
+                 for p in site.rglob("*.html")}
+    assert not {k: v for k, v in offenders.items() if v}, "pages that need the network to display"
+    for page in ("reference/cli/index.html", "reference/hooks/index.html", "reference/api/index.html",
+                 "reference/states.svg", "plugins/repac-cell-mujoco/index.html"):
+        assert (site / page).exists(), page
+    cli = (site / "reference/cli/index.html").read_text(encoding="utf-8")
+    assert "repac skills list" in cli and "--strict" in cli
+
+
+def test_the_configuration_table_lists_exactly_the_keys_each_component_accepts() -> None:
+    """The component factories check their own keys and name the keys they know: the table must agree."""
+    from repac_core.config import KEYS
+    from repac_core.errors import RepacError
+    from repac_core.kb import make_knowledge_base
+    from repac_core.object_binding import make_blackboard_service
+    from repac_core.planning import make_task_planner
+
+    readers = {"blackboard": lambda c: make_blackboard_service(c), "knowledge_base": lambda c: make_knowledge_base(c, None),
+               "planner": lambda c: make_task_planner(c, None, None)}
+    for component, read in readers.items():
+        documented = {k.path.rsplit(".", 1)[1] for k in KEYS if k.path.startswith(f"components.{component}.")}
+        with pytest.raises(RepacError) as error:
+            read({"no_such_key": 1})
+        message = str(error.value)
+        if component == "knowledge_base":  # it checks its two paths, each by name
+            assert "domain" in message and documented == {"domain", "symbols"}, message
+            continue
+        listed = re.search(r"keys: ([a-z_, ]+?)(?:, or |\))", message)
+        assert listed and set(listed[1].split(", ")) == documented, (component, message)
