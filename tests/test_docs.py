@@ -10,7 +10,8 @@ a fresh working folder with its own virtual environment for shell commands:
 - ```` ```console ```` blocks run each ``$ command`` with bash and compare what it
   prints with the lines below it (``...`` matches anything, as in doctest); a command
   may fail only when the expected output says ``error``;
-- ```` ```text ```` blocks are shown output that a neighbouring example checks.
+- a ```` ```text ```` block is what the Python block before it prints: it is compared
+  with what that block printed (``...`` matches anything).
 
 The shell commands run in a virtual environment made for the page whose
 site-packages extend this one's (a ``.pth`` file), so that ``pip install -e .`` in a
@@ -21,7 +22,9 @@ nothing that is not installed already.
 
 from __future__ import annotations
 
+import contextlib
 import doctest
+import io
 import os
 import re
 import subprocess
@@ -42,8 +45,10 @@ from sybil.evaluators.python import PythonEvaluator  # noqa: E402
 from sybil.parsers.abstract import AbstractCodeBlockParser  # noqa: E402
 from sybil.parsers.markdown.lexers import DirectiveInHTMLCommentLexer, RawFencedCodeBlockLexer  # noqa: E402
 
+PYTHON = PythonEvaluator()
 INFO = re.compile(r'(?P<language>[\w-]+)(?:[ \t]+title="(?P<title>[^"]+)")?[^\n]*$\n', re.MULTILINE)
-SHOWN = {"text"}  # shown output; never run
+CHECKER = doctest.OutputChecker()
+FLAGS = doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE
 
 
 class Page:
@@ -51,11 +56,24 @@ class Page:
 
     def __init__(self, folder: Path) -> None:
         self.folder = folder
+        self.root = folder
         self.env_path: Path | None = None
+        self.printed: str | None = None  # by the last Python block, for the text block after it
+
+    def cd(self, where: str) -> None:
+        """``$ cd DIR`` changes the folder of the later commands and Python blocks, as in a shell."""
+        self.folder = (self.folder / where).resolve()
+        os.chdir(self.folder)
+        sys.path.insert(0, str(self.folder))
+
+    def close(self) -> None:
+        for entry in list(sys.path):
+            if entry.startswith(str(self.root)):
+                sys.path.remove(entry)
 
     def shell_env(self) -> dict[str, str]:
         if self.env_path is None:
-            self.env_path = _page_venv(self.folder.parent / "venv")
+            self.env_path = _page_venv(self.root.parent / "venv")
         env = {k: v for k, v in os.environ.items() if not k.startswith(("PYTEST_", "PIP_", "VIRTUAL_ENV"))}
         env.update(PATH=f"{self.env_path / 'bin'}{os.pathsep}{env.get('PATH', '')}", VIRTUAL_ENV=str(self.env_path),
                    PIP_NO_INDEX="1", PIP_NO_BUILD_ISOLATION="0", PIP_DISABLE_PIP_VERSION_CHECK="1",
@@ -85,6 +103,27 @@ def _write_file(example: Example) -> None:
     target.write_text(str(example.parsed), encoding="utf-8")
 
 
+def _run_python(example: Example) -> None:
+    page: Page = example.namespace["__page__"]
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        PYTHON(example)
+    page.printed = printed.getvalue()
+    if os.environ.get("REPAC_DOCS_SHOW"):
+        print(f"[python, line {example.line}]\n{page.printed}", file=sys.stderr)
+
+
+def _check_printed(example: Example) -> None:
+    page: Page = example.namespace["__page__"]
+    where = f"{example.path}, line {example.line}"
+    if page.printed is None:
+        raise AssertionError(f"{where}: a text block must follow a Python block that prints it")
+    want, got = str(example.parsed), page.printed
+    page.printed = None
+    if not CHECKER.check_output(want, got, FLAGS):
+        raise AssertionError(f"{where}: the Python block before printed\n{got}\nnot\n{want}")
+
+
 def _commands(text: str) -> list[tuple[str, str]]:
     """``$ command`` lines (``\\`` continues one) and the output expected after each."""
     pairs: list[tuple[str, list[str]]] = []
@@ -106,15 +145,19 @@ def _commands(text: str) -> list[tuple[str, str]]:
 
 def _run_console(example: Example) -> None:
     page: Page = example.namespace["__page__"]
-    checker = doctest.OutputChecker()
     for command, want in _commands(str(example.parsed)):
+        if command.startswith("cd "):
+            page.cd(command[3:].strip())
+            continue
         result = subprocess.run(["bash", "-c", command], cwd=page.folder, env=page.shell_env(), text=True,
                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=600)
         got = "\n".join(line.rstrip() for line in result.stdout.strip().splitlines()) + "\n"
+        if os.environ.get("REPAC_DOCS_SHOW"):  # for page authors: pytest -s shows what each command printed
+            print(f"$ {command}\n{got}", file=sys.stderr)
         where = f"{example.path}, line {example.line}: $ {command}"
         if result.returncode != 0 and "error" not in want.lower():
             raise AssertionError(f"{where}\nexited with {result.returncode}:\n{result.stdout}")
-        if want.strip() and not checker.check_output(want, got, doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE):
+        if want.strip() and not CHECKER.check_output(want, got, FLAGS):
             raise AssertionError(f"{where}\nexpected:\n{want}\ngot:\n{got}")
 
 
@@ -125,7 +168,6 @@ class FencedBlocks(AbstractCodeBlockParser):
 
     def __init__(self) -> None:
         super().__init__([RawFencedCodeBlockLexer(info_pattern=INFO)])
-        self.python = PythonEvaluator()
 
     def __call__(self, document):  # noqa: ANN001, ANN204 - Sybil's parser protocol
         for region in self.lexers(document):
@@ -134,11 +176,11 @@ class FencedBlocks(AbstractCodeBlockParser):
             if title:
                 region.evaluator = _write_file
             elif language == "python":
-                region.evaluator = self.python
+                region.evaluator = _run_python
             elif language == "console":
                 region.evaluator = _run_console
-            elif language in SHOWN:
-                continue
+            elif language == "text":
+                region.evaluator = _check_printed
             else:
                 raise ValueError(f"{document.path}, line {document.line_column(region.start)}: a ```{language} "
                                  "block that is neither run nor written: give it title=\"FILE\", or make it "
@@ -149,7 +191,7 @@ class FencedBlocks(AbstractCodeBlockParser):
 def _parsers() -> list:
     hidden = AbstractCodeBlockParser([DirectiveInHTMLCommentLexer(directive="invisible-code-block",
                                                                   arguments="python")],
-                                     "python", PythonEvaluator())
+                                     "python", PYTHON)
     return [FencedBlocks(), hidden]
 
 
@@ -161,14 +203,12 @@ def test_every_example_on_the_page_runs(page: Path, tmp_path: Path, monkeypatch:
     monkeypatch.syspath_prepend(str(folder))
     monkeypatch.setenv("MUJOCO_GL", "egl")
     document = sybil.Sybil(_parsers()).parse(page)
-    document.namespace["__page__"] = Page(folder)
+    page = document.namespace["__page__"] = Page(folder)
     try:
         for example in document:
             example.evaluate()
     finally:
-        close = document.namespace.get("__cleanup__")
-        if callable(close):
-            close()
+        page.close()
 
 
 def test_the_site_builds_strict_without_the_network(tmp_path: Path) -> None:
