@@ -9,7 +9,7 @@ a fresh working folder with its own virtual environment for shell commands:
   written to PATH in the working folder, not run;
 - ```` ```console ```` blocks run each ``$ command`` with bash and compare what it
   prints with the lines below it (``...`` matches anything, as in doctest); a command
-  may fail only when the expected output says ``error``;
+  may fail only when the expected output says ``error`` or ``failed``;
 - a ```` ```text ```` block is what the Python block before it prints: it is compared
   with what that block printed (``...`` matches anything).
 
@@ -77,7 +77,7 @@ class Page:
         env = {k: v for k, v in os.environ.items() if not k.startswith(("PYTEST_", "PIP_", "VIRTUAL_ENV"))}
         env.update(PATH=f"{self.env_path / 'bin'}{os.pathsep}{env.get('PATH', '')}", VIRTUAL_ENV=str(self.env_path),
                    PIP_NO_INDEX="1", PIP_NO_BUILD_ISOLATION="0", PIP_DISABLE_PIP_VERSION_CHECK="1",
-                   MUJOCO_GL="egl", COLUMNS="100", PYTHONDONTWRITEBYTECODE="1")
+                   MUJOCO_GL="egl", COLUMNS="80", PYTHONDONTWRITEBYTECODE="1")
         env.pop("PYTHONPATH", None)
         return env
 
@@ -89,7 +89,7 @@ def _page_venv(path: Path) -> Path:
     outer = sysconfig.get_path("purelib")
     (inner / "_repac_docs_outer.pth").write_text(f"import site; site.addsitedir({outer!r})\n")
     python = path / "bin" / "python"
-    for command, module in (("repac", "repac_core.cli:main"), ("pytest", "pytest:console_main")):
+    for command, module in (("repac", "repac_core.cli:main"), ("pytest", "pytest:main")):
         name, func = module.split(":")
         script = path / "bin" / command
         script.write_text(f"#!{python}\nimport sys\nfrom {name} import {func}\nsys.exit({func}())\n")
@@ -155,7 +155,7 @@ def _run_console(example: Example) -> None:
         if os.environ.get("REPAC_DOCS_SHOW"):  # for page authors: pytest -s shows what each command printed
             print(f"$ {command}\n{got}", file=sys.stderr)
         where = f"{example.path}, line {example.line}: $ {command}"
-        if result.returncode != 0 and "error" not in want.lower():
+        if result.returncode != 0 and not re.search(r"error|failed", want, re.IGNORECASE):
             raise AssertionError(f"{where}\nexited with {result.returncode}:\n{result.stdout}")
         if want.strip() and not CHECKER.check_output(want, got, FLAGS):
             raise AssertionError(f"{where}\nexpected:\n{want}\ngot:\n{got}")
