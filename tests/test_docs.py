@@ -11,7 +11,10 @@ a fresh working folder with its own virtual environment for shell commands:
   prints with the lines below it (``...`` matches anything, as in doctest); a command
   may fail only when the expected output says ``error`` or ``failed``;
 - a ```` ```text ```` block is what the Python block before it prints: it is compared
-  with what that block printed (``...`` matches anything).
+  with what that block printed (``...`` matches anything);
+- a ```` ```sh ```` block holds commands the suite cannot run inside itself (a nox
+  session, a server that runs until stopped, the minutes-long demo): each of its lines
+  must start with one of :data:`NOT_RUN`, where the reason is written down.
 
 The shell commands run in a virtual environment made for the page whose
 site-packages extend this one's (a ``.pth`` file), so that ``pip install -e .`` in a
@@ -46,6 +49,21 @@ from sybil.parsers.abstract import AbstractCodeBlockParser  # noqa: E402
 from sybil.parsers.markdown.lexers import DirectiveInHTMLCommentLexer, RawFencedCodeBlockLexer  # noqa: E402
 
 PYTHON = PythonEvaluator()
+#: Commands shown in ``sh`` blocks and never run here, and why.
+NOT_RUN = {
+    "python3 -m pip install nox && nox -s": "a nox session: `tests` is this suite, the others run for minutes",
+    "nox -s": "a nox session: `tests` is this suite, the others run for minutes",
+    "mkdocs serve": "a server that runs until stopped (the build is tested below)",
+    "repac market serve": "a server that runs until stopped (tests/test_market.py serves one)",
+    "MUJOCO_GL=egl repac demo": "the demo runs for minutes; nox -s demo and the cell plugin's tests run it",
+    "MUJOCO_GL=egl jupyter lab": "a server; nox -s notebooks executes every notebook",
+    "MUJOCO_GL=egl python -m pytest": "the test suite itself",
+    "MUJOCO_GL=egl python bench/": "a benchmark: nox -s bench runs them, and they take minutes",
+    "python3 -m venv": "the install page's commands need the package index; nox installs with the same pip call",
+    ".venv/bin/python -m pip install": "the install page's commands need the package index; nox installs with the "
+                                       "same pip call, and test_the_install_page_names_every_plugin checks the list",
+    "MUJOCO_GL=egl .venv/bin/": "runs what the lines before installed",
+}
 INFO = re.compile(r'(?P<language>[\w-]+)(?:[ \t]+title="(?P<title>[^"]+)")?[^\n]*$\n', re.MULTILINE)
 CHECKER = doctest.OutputChecker()
 FLAGS = doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE
@@ -124,6 +142,14 @@ def _check_printed(example: Example) -> None:
         raise AssertionError(f"{where}: the Python block before printed\n{got}\nnot\n{want}")
 
 
+def _check_not_run(example: Example) -> None:
+    for line in str(example.parsed).splitlines():
+        command = line.split("#")[0].strip()
+        if command and not command.startswith(tuple(NOT_RUN)) and not command.startswith("-e "):
+            raise AssertionError(f"{example.path}, line {example.line}: {command!r} is in a ```sh block, which "
+                                 "is never run: make it a ```console block, or add it to NOT_RUN with the reason")
+
+
 def _commands(text: str) -> list[tuple[str, str]]:
     """``$ command`` lines (``\\`` continues one) and the output expected after each."""
     pairs: list[tuple[str, list[str]]] = []
@@ -181,6 +207,8 @@ class FencedBlocks(AbstractCodeBlockParser):
                 region.evaluator = _run_console
             elif language == "text":
                 region.evaluator = _check_printed
+            elif language == "sh":
+                region.evaluator = _check_not_run
             else:
                 raise ValueError(f"{document.path}, line {document.line_column(region.start)}: a ```{language} "
                                  "block that is neither run nor written: give it title=\"FILE\", or make it "
@@ -251,3 +279,10 @@ def test_the_configuration_table_lists_exactly_the_keys_each_component_accepts()
             continue
         listed = re.search(r"keys: ([a-z_, ]+?)(?:, or |\))", message)
         assert listed and set(listed[1].split(", ")) == documented, (component, message)
+
+
+def test_the_install_page_names_every_plugin() -> None:
+    """The pip command of the install page installs every distribution in plugins/ (as nox does)."""
+    text = (DOCS / "install.md").read_text(encoding="utf-8")
+    named = set(re.findall(r"-e \"?plugins/([\w-]+)", text))
+    assert named == {p.name for p in (ROOT / "plugins").iterdir() if (p / "pyproject.toml").exists()}
