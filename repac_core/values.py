@@ -29,24 +29,28 @@ def _describe(value: Any) -> str:
 
 
 def _float(value: Any) -> float:
+    """A finite number (an int is taken as a float); bools are refused."""
     if not _is_number(value) or not math.isfinite(value):
         raise ValueError(f"expected a finite number, got {_describe(value)}")
     return float(value)
 
 
 def _int(value: Any) -> int:
+    """An integer; bools and floats are refused."""
     if isinstance(value, bool) or not isinstance(value, int):
         raise ValueError(f"expected an integer, got {_describe(value)}")
     return value
 
 
 def _bool(value: Any) -> bool:
+    """true or false, nothing else (no 0/1, no strings)."""
     if not isinstance(value, bool):
         raise ValueError(f"expected true or false, got {_describe(value)}")
     return value
 
 
 def _str(value: Any) -> str:
+    """A string."""
     if not isinstance(value, str):
         raise ValueError(f"expected a string, got {_describe(value)}")
     return value
@@ -64,11 +68,13 @@ def _numbers(value: Any, length: int | None) -> tuple[float, ...]:
 
 
 def _position(value: Any) -> tuple[float, float, float]:
+    """Three finite numbers (x, y, z), metres in the world frame."""
     return _numbers(value, 3)  # type: ignore[return-value]
 
 
 def _pose(value: Any) -> tuple[float, ...]:
-    """A pose as 7 numbers (x y z qw qx qy qz) or {position: [..], orientation: [..]}."""
+    """A pose: 7 numbers (x, y, z, qw, qx, qy, qz) or {position: [..], orientation: [..]}; the quaternion
+    must have unit length (within 1e-3) and is normalised."""
     if isinstance(value, dict):
         unknown = set(value) - {"position", "orientation"}
         if unknown or "position" not in value:
@@ -82,29 +88,33 @@ def _pose(value: Any) -> tuple[float, ...]:
 
 
 def _joints(value: Any) -> tuple[float, ...]:
+    """A list of finite numbers, one per joint (rad); the robot checks the count and limits."""
     return _numbers(value, None)
 
 
 def _list(value: Any) -> list:
+    """A list (a tuple is taken as a list)."""
     if not isinstance(value, (list, tuple)):
         raise ValueError(f"expected a list, got {_describe(value)}")
     return list(value)
 
 
 def _dict(value: Any) -> dict:
+    """A mapping."""
     if not isinstance(value, dict):
         raise ValueError(f"expected a mapping, got {_describe(value)}")
     return dict(value)
 
 
 def _object(value: Any) -> str:
-    """A reference to a world object by its id."""
+    """A reference to a world object (on the blackboard) by its id: a non-empty string."""
     if not isinstance(value, str) or not value:
         raise ValueError(f"expected an object id (string), got {_describe(value)}")
     return value
 
 
 def _any(value: Any) -> Any:
+    """Any value, unchecked."""
     return value
 
 

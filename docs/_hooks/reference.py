@@ -124,7 +124,7 @@ def hooks() -> str:
         if group != current:
             out += [f"## {group.capitalize()}", ""]
             current = group
-        signature = str(inspect.signature(fn)).replace("collections.abc.", "").replace("typing.", "")
+        signature = str(inspect.signature(fn)).replace("'", "")
         options = [k for k, v in (fn.repac_spec or {}).items() if v is True]
         out += [f"### `{name}`", "", "```python", f"{name}{signature}", "```", ""]
         if options:

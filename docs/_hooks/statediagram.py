@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from html import escape
 
-from repac_core.states import ACTING, ROUTINE_DONE, TRANSITIONS, State
+from repac_core.states import ACTING, ROUTINE_DONE, TRANSITIONS, WAITING, State
 
 #: (column, row) of each state.
 LAYOUT: dict[str, tuple[float, float]] = {
@@ -57,7 +57,8 @@ def _edge(a: tuple[float, float], b: tuple[float, float], label: str, kind: str,
 
 
 def _box(name: str, x: float, y: float) -> str:
-    kind = "acting" if State(name) in ACTING else "waiting"
+    state = State(name)
+    kind = "both" if state in ACTING and state in WAITING else "acting" if state in ACTING else "waiting"
     return (f'<rect class="{kind}" x="{x - W / 2:.1f}" y="{y - H / 2:.1f}" width="{W}" height="{H}" rx="8"/>'
             f'<text class="state" x="{x:.1f}" y="{y + 5:.1f}">{name}</text>')
 
@@ -85,15 +86,16 @@ def svg() -> str:
         text = f"from any state but {', '.join(others)}" if len(others) < len(sources) else \
             f"from {', '.join(sources)}"
         x, y = centres[target][0] - DX * 1.1, centres[target][1]
-        parts.append(f'<text class="note" x="{X0 - W / 2:.1f}" y="{y - 18 + 0 * notes:.1f}">'
+        parts.append(f'<text class="note" x="{X0 - W / 2:.1f}" y="{y - 24:.1f}">'
                      f'{escape(command)}: {escape(text)}</text>')
-        parts.append(_edge((x, y), centres[target], command, "command", None))
+        parts.append(_edge((x, y), centres[target], "", "command", None))
         notes += 1
     width = X0 + DX * max(c for c, _ in LAYOUT.values()) + W
     height = Y0 + DY * max(r for _, r in LAYOUT.values()) + H + 10
     style = """
       rect.waiting { fill: #e8eaf6; stroke: #3949ab; stroke-width: 1.5 }
       rect.acting { fill: #fff; stroke: #3949ab; stroke-width: 1.5; stroke-dasharray: 5 3 }
+      rect.both { fill: #e8eaf6; stroke: #3949ab; stroke-width: 1.5; stroke-dasharray: 5 3 }
       text { font-family: sans-serif; font-size: 12px }
       text.state { text-anchor: middle; font-weight: bold; font-size: 12px }
       text.label { font-size: 11px; fill: #555 } text.label.command { fill: #c62828 }
@@ -104,8 +106,8 @@ def svg() -> str:
         f'<marker id="arrow-{k}" viewBox="0 0 10 10" refX="9" refY="5" markerWidth="7" markerHeight="7" '
         f'orient="auto-start-reverse"><path d="M0,0 L10,5 L0,10 z" style="fill:{c};stroke:none"/></marker>'
         for k, c in (("done", "#555"), ("command", "#c62828")))
-    legend = (f'<text class="note" x="{width - 330:.1f}" y="{height - 6:.1f}" style="fill:#333">'
-              "solid box: waiting state; dashed: acting state</text>")
+    legend = (f'<text class="note" x="{width - 370:.1f}" y="{height - 6:.1f}" style="fill:#333">'
+              "filled: waiting state; dashed: acting state; both: EXECUTE</text>")
     return (f'<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {width:.0f} {height:.0f}" '
             f'width="{width:.0f}" height="{height:.0f}"><style>{style}</style><defs>{markers}</defs>'
             + "".join(parts) + legend + "</svg>\n")
