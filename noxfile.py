@@ -86,8 +86,9 @@ def demo(session: nox.Session) -> None:
     session.run(repac, "demo", *session.posargs, env={"MUJOCO_GL": "egl"}, external=True)
 
 
-#: What the demo's robot installs from the marketplace (their marketplace dependencies come along).
-DEMO_PACKAGES = ("repac-cell-mujoco", "repac-skills-lego", "repac-skills-vision", "repac-planners")
+#: What the demo's robot installs from the marketplace: the application (the cell, the skills and
+#: the planners it declares come along as its marketplace dependencies).
+DEMO_PACKAGES = ("repac-app-lego",)
 
 
 @nox.session(default=False)

@@ -27,8 +27,8 @@ from collections import defaultdict
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np  # noqa: E402
-from repac_cell_mujoco import products  # noqa: E402
-from repac_cell_mujoco.demo import prepare  # noqa: E402
+from repac_app_lego import products  # noqa: E402
+from repac_app_lego.demo import prepare  # noqa: E402
 
 from repac_core import SkillsManager  # noqa: E402
 from repac_core.app import Application  # noqa: E402

@@ -25,8 +25,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np  # noqa: E402
 from _timing import verdict  # noqa: E402
-from repac_cell_mujoco import products  # noqa: E402
-from repac_cell_mujoco.demo import prepare, run_products  # noqa: E402
+from repac_app_lego import products  # noqa: E402
+from repac_app_lego.demo import prepare, run_products  # noqa: E402
 from repac_cell_mujoco.poses import make_pose, quat_mul, split, yaw_quat  # noqa: E402
 
 from repac_core import SkillsManager  # noqa: E402

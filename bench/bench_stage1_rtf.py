@@ -42,8 +42,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 from _timing import verdict  # noqa: E402
+from repac_app_lego.demo import prepare, run_products  # noqa: E402
 from repac_cell_mujoco import MujocoCell  # noqa: E402
-from repac_cell_mujoco.demo import prepare, run_products  # noqa: E402
 
 from repac_core import SkillsManager  # noqa: E402
 from repac_core.app import Application  # noqa: E402

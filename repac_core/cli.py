@@ -1,7 +1,7 @@
 """The ``repac`` command: a face over the public API, nothing more.
 
-Plugins add subcommands (the simulated cell adds ``demo``) through the
-``repac_register_commands`` hook.
+Plugins add subcommands through the ``repac_register_commands`` hook; applications
+add their demo to ``repac demo`` through ``repac_register_demos`` (:mod:`repac_core.demos`).
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ from typing import Any
 
 from .app import Application
 from .config import load_config
+from .demos import add_demo_command, chosen_app, collect_demos
 from .errors import RepacError
 from .manager import SkillsManager
 from .plan import load_plan
@@ -149,7 +150,9 @@ def _add_market_commands(commands: Any) -> None:
 Handler = Callable[[SkillsManager, argparse.Namespace], int]
 
 
-def build_parser(manager: SkillsManager) -> argparse.ArgumentParser:
+def build_parser(manager: SkillsManager, argv: Sequence[str] = ()) -> argparse.ArgumentParser:
+    """The ``repac`` parser; ``argv`` (the command line) tells ``repac demo`` which application's
+    options to add."""
     parser = argparse.ArgumentParser(prog="repac", description="Skills-based robot applications.")
     commands = parser.add_subparsers(dest="command", required=True)
 
@@ -199,6 +202,10 @@ def build_parser(manager: SkillsManager) -> argparse.ArgumentParser:
 
     for plugin, error in call_each(manager.plugin_manager, "repac_register_commands", lambda _: register):
         print(f"repac: plugin {plugin} could not add its commands: {error}", file=sys.stderr)
+    demos, failed = collect_demos(manager.plugin_manager)
+    for plugin, error in failed:
+        print(f"repac: plugin {plugin} could not add its demo: {error}", file=sys.stderr)
+    add_demo_command(commands, demos, chosen_app(argv))
     return parser
 
 
@@ -212,7 +219,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     words = tuple(sys.argv[1:] if argv is None else argv)[:2]
     manager = SkillsManager(installed=words not in _NO_PLUGINS)
     manager.load()
-    parser = build_parser(manager)
+    parser = build_parser(manager, sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
     try:
         return args.handler(manager, args)

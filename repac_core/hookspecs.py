@@ -94,3 +94,14 @@ def repac_register_commands(register: Callable[..., None]) -> None:
     ``configure(parser)`` adds the subcommand's arguments to an argparse parser;
     ``handler(manager, args) -> int`` runs it and returns the exit code.
     """
+
+
+@hookspec
+def repac_register_demos(register: Callable[..., None]) -> None:
+    """Add an application's demonstration to ``repac demo``:
+    ``register(name, help, configure, handler, default=False)``.
+
+    Several applications can be installed side by side: ``repac demo --app NAME`` runs
+    one (``configure`` and ``handler`` as for :func:`repac_register_commands`);
+    without ``--app`` the one registered with ``default=True`` runs (else the only one).
+    """

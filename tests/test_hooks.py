@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-from support import Counter, manager_with
+from support import Counter, manager_with, plugin_module
 
+from repac_core import SkillsManager
 from repac_core.app import Application
 from repac_core.task import TaskStatus
 
@@ -37,3 +38,36 @@ def test_a_plugin_adds_a_repac_subcommand(capsys):
     args = build_parser(manager).parse_args(["greet", "cell"])
     assert args.handler(manager, args) == 0
     assert capsys.readouterr().out == "hello cell\n"
+
+
+def _two_demos() -> SkillsManager:
+    """Two applications with a demo each, both with a ``--state`` option of their own."""
+    def demo(name: str, default: bool):
+        def hook(register):
+            register(name, f"the {name} demo", lambda parser: parser.add_argument("--state", default=name),
+                     lambda manager, args: print(f"{name} {args.state}") or 0, default=default)
+        return plugin_module(f"app_{name}", repac_register_demos=hook)
+    manager = SkillsManager([demo("first", True), demo("second", False)], installed=False)
+    manager.load()
+    return manager
+
+
+def test_repac_demo_runs_the_default_application_or_the_one_named_by_app(capsys):
+    from repac_core.cli import build_parser
+
+    manager = _two_demos()
+    for argv, expected in ((["demo"], "first first"), (["demo", "--app", "second"], "second second"),
+                           (["demo", "--app=second", "--state", "x"], "second x")):
+        args = build_parser(manager, argv).parse_args(argv)
+        assert args.handler(manager, args) == 0
+        assert capsys.readouterr().out == expected + "\n"
+
+
+def test_repac_demo_refuses_an_unknown_application(capsys):
+    import pytest
+
+    from repac_core.cli import build_parser
+
+    with pytest.raises(SystemExit):
+        build_parser(_two_demos(), ["demo", "--app", "third"]).parse_args(["demo", "--app", "third"])
+    assert "invalid choice: 'third' (choose from 'first', 'second')" in capsys.readouterr().err

@@ -5,7 +5,7 @@
 # Bricks are placed in the order listed. "tray" names the tray (layout.yaml) the
 # product's parts are taken from; its set must hold every brick of the product.
 # The stage-1 action plans in products/ are generated from this file:
-#     python -m repac_cell_mujoco.products
+#     python -m repac_app_lego.products
 products:
   tower:
     description: A 2x4 with two 2x2 stacked on its centre.

@@ -45,7 +45,7 @@ cell.reset()'''),
         md("""
 ## What you write: an action plan
 
-`domains/lego/products/tower.yaml` (generated from the product data by `python -m repac_cell_mujoco.products`).
+`domains/lego/products/tower.yaml` (generated from the product data by `python -m repac_app_lego.products`).
 Every brick costs a dozen steps: open, approach, centre the brick with a first squeeze, grasp, lift, carry,
 place, release, retreat -- with every pose spelled out.
 """),
@@ -76,7 +76,7 @@ the simulation (ground truth, outside the skills) against the product's target p
 """),
         code('''
 import time
-from repac_cell_mujoco import demo, products
+from repac_app_lego import demo, products
 from repac_cell_mujoco.routines import placement_error
 
 TOLERANCE_MM, TOLERANCE_DEG = demo.POSITION_TOLERANCE * 1e3, demo.ROTATION_TOLERANCE   # 1.5 mm, 3 degrees

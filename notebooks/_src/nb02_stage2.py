@@ -27,9 +27,9 @@ No skill and no core code changes; the stage-1 primitives are reused inside the 
         code(SETUP),
         code('''
 import tempfile
-from repac_skills_lego.stage2 import POSITION_TOLERANCE, ROTATION_TOLERANCE, Stage2, make_application
-from repac_skills_lego.products import load_data
-from repac_skills_lego import products as product_data
+from repac_app_lego.stage2 import POSITION_TOLERANCE, ROTATION_TOLERANCE, Stage2, make_application
+from repac_app_lego.stage2_products import load_data
+from repac_app_lego import stage2_products as product_data
 from repac_skills_lego.geometry import centre_on
 from repac_cell_mujoco.routines import placement_error
 

@@ -29,8 +29,8 @@ The skills are the same as in stage 2; their descriptions' preconditions and eff
         code(SETUP),
         code('''
 import tempfile
-from repac_skills_lego import stage3 as s3
-from repac_skills_lego.products import load_data
+from repac_app_lego import stage3 as s3
+from repac_app_lego.stage2_products import load_data
 
 data = load_data(LEGO)
 files = s3.stage3_files(data)

@@ -18,7 +18,7 @@ from typing import Any
 
 _KINDS = {"repac_register_robots": "robots", "repac_register_planners": "planners",
           "repac_register_services": "services", "repac_register_flow_styles": "flow_styles",
-          "repac_register_commands": "commands"}
+          "repac_register_commands": "commands", "repac_register_demos": "demos"}
 
 
 def _entry_points(root: Path) -> list[tuple[str, str]]:
@@ -90,7 +90,7 @@ def describe(root: Path) -> dict[str, Any]:
             if hook is None:
                 continue
             names: list[str] = []
-            hook(register=lambda item, *rest, _names=names: _names.append(_label(item)))
+            hook(register=lambda item, *rest, _names=names, **_: _names.append(_label(item)))
             if hook_name == "repac_register_flow_styles":
                 names = [n for n in names if n not in ("state_machine", "script")]
             if names:

@@ -11,7 +11,7 @@
 # Each brick's place becomes an assembly location object on the blackboard, numbered
 # through the file: assembly_location_1, assembly_location_2, ... The object-centred
 # action plans in plans/ are generated from this file:
-#     python -m repac_skills_lego.products
+#     python -m repac_app_lego.stage2_products
 products:
   stairs:
     description: A yellow 2x4 with a yellow 2x2 on its left half.

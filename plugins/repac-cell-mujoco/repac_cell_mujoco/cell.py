@@ -41,7 +41,7 @@ class MujocoCell:
     """The example cell. Build it with :func:`create` or ``MujocoCell(config)``.
 
     Config keys (all optional): ``data_dir`` (folder with the YAML files, default
-    ``domains/lego`` found from the working directory), ``seed`` (scatter of the
+    ``$REPAC_LEGO_DATA``, else the files the package carries), ``seed`` (scatter of the
     loose bricks, default 0), ``name`` (robot name, default the arm's name).
     """
 

@@ -1,4 +1,10 @@
-"""Cell, brick and product data read from the YAML files in ``domains/lego``."""
+"""Cell, brick and product data read from the YAML files of the LEGO domain.
+
+The wheel carries them (``repac_cell_mujoco/cell_data/``; in the source tree these
+are links to the human-facing ``domains/lego/`` files of the checkout), so a cell
+installed from the marketplace builds with no checkout around. An application
+hands the cell its own copy with the ``data_dir`` config key.
+"""
 
 from __future__ import annotations
 
@@ -82,22 +88,13 @@ def _joint(raw: dict[str, Any]) -> JointSpec:
     )
 
 
-def find_data_folder(start: Path | None = None) -> Path:
-    """Locate ``domains/lego``: ``$REPAC_LEGO_DATA``, else the nearest ancestor holding it.
+PACKAGE_DATA = Path(__file__).resolve().parent / "cell_data"
+"""The YAML files the wheel carries (the default)."""
 
-    Ancestors of ``start`` (default: the working directory) are searched first,
-    then those of this file, which finds the folder in a source checkout.
-    """
-    if os.environ.get(DATA_ENV):
-        return Path(os.environ[DATA_ENV])
-    for origin in (Path(start or Path.cwd()).resolve(), Path(__file__).resolve()):
-        for folder in (origin, *origin.parents):
-            candidate = folder / "domains" / "lego"
-            if (candidate / "cell.yaml").is_file():
-                return candidate
-    raise FileNotFoundError(
-        f"no domains/lego/cell.yaml found; set {DATA_ENV} or pass data_dir"
-    )
+
+def find_data_folder() -> Path:
+    """The cell's data folder: ``$REPAC_LEGO_DATA`` if set, else the files this package carries."""
+    return Path(os.environ[DATA_ENV]) if os.environ.get(DATA_ENV) else PACKAGE_DATA
 
 
 def load_cell_data(folder: str | Path | None = None) -> CellData:

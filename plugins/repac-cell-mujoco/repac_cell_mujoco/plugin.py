@@ -1,4 +1,4 @@
-"""repac hook implementations of the cell plugin (entry point ``cell_mujoco``).
+"""repac hook implementations of the cell plugin (entry point ``cell_mujoco``): the robot, nothing else.
 
 MuJoCo is imported only when a cell is built, so loading the plugin stays cheap.
 """
@@ -31,10 +31,3 @@ def repac_register_robots(register: Callable[[str, Callable[[dict[str, Any]], An
     """Register the simulated LEGO cell as the robot ``mujoco_cell``."""
     register(ROBOT_NAME, _factory)
 
-
-@hookimpl
-def repac_register_commands(register: Callable[..., None]) -> None:
-    """Add ``repac demo``: the expansion stages on the simulated cell."""
-    from . import demo
-
-    register("demo", "the LEGO cell demo: stages 1, 2 and 3 in a row (--stage N: one)", demo.configure, demo.handler)

@@ -2,9 +2,8 @@
 
 ``pick_brick``, ``place_brick`` and ``assemble_brick`` are composite skills on the
 motion primitives of ``repac-skills-motion``; ``assign_target`` chooses the brick
-for the next assembly step from the blackboard. :mod:`repac_skills_lego.stage2`
-builds customised products on the simulated cell; :mod:`repac_skills_lego.stage3`
-refills the buffer storage as a mission planned on the knowledge base.
+for the next assembly step from the blackboard. Skills only: the LEGO application
+that uses them (stage-2 products, the stage-3 refill) is ``repac-app-lego``.
 """
 
 from .skills import AssembleBrick, AssignTarget, LegoSkillError, PickBrick, PlaceBrick

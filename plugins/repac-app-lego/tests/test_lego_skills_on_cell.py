@@ -9,9 +9,9 @@ import time
 import pytest
 from repac_core import CompositeSkill, StateMachine
 from repac_core.task import TaskStatus
-
-from repac_skills_lego.products import assembly_steps, plan_text
 from repac_skills_lego.world import WorldCopy
+
+from repac_app_lego.stage2_products import assembly_steps, plan_text
 
 
 def run(stage, *steps):
@@ -115,7 +115,7 @@ def test_assemble_brick_sets_it_on_its_assembly_location(stage, data):
 def test_the_plan_files_are_up_to_date(data):
     for product in data.product_names():
         assert data.plan_path(product).read_text(encoding="utf-8") == plan_text(data, product), (
-            f"regenerate with: python -m repac_skills_lego.products ({product})")
+            f"regenerate with: python -m repac_app_lego.stage2_products ({product})")
 
 
 def wait_for(condition, timeout: float = 20.0) -> None:

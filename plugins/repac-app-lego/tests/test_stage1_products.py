@@ -9,16 +9,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from repac_cell_mujoco import MujocoCell
+from repac_cell_mujoco.data import load_cell_data
+from repac_cell_mujoco.poses import make_pose, quat_mul, split, yaw_quat
+from repac_cell_mujoco.routines import placement_error
 from repac_core import PrimitiveSkill, SkillsManager
 from repac_core.app import Application
 from repac_core.cli import main as repac_main
 from repac_core.task import TaskStatus
 
-from repac_cell_mujoco import MujocoCell, products
-from repac_cell_mujoco.data import load_cell_data
-from repac_cell_mujoco.demo import prepare
-from repac_cell_mujoco.poses import make_pose, quat_mul, split, yaw_quat
-from repac_cell_mujoco.routines import placement_error
+from repac_app_lego import products
+from repac_app_lego.demo import prepare
 
 
 @pytest.fixture(scope="module")
@@ -43,7 +44,7 @@ def test_committed_plan_is_what_the_generator_makes(data_dir: Path, product: str
     data = load_cell_data(data_dir)
     committed = products.plan_path(data, product).read_text(encoding="utf-8")
     assert committed == products.plan_text(data, product), \
-        "regenerate with: python -m repac_cell_mujoco.products"
+        "regenerate with: python -m repac_app_lego.products"
 
 
 def test_every_plan_loads_against_the_installed_skills_and_is_primitive(manager, data_dir: Path) -> None:

@@ -1,6 +1,6 @@
-"""The stage-3 run's command-line options, for ``python -m repac_skills_lego.stage3`` and ``repac demo``.
+"""The stage-3 run's command-line options, for ``python -m repac_app_lego.stage3`` and ``repac demo``.
 
-Kept free of heavy imports: the cell plugin's ``repac demo`` declares these on
+Kept free of heavy imports: the LEGO application's ``repac demo`` declares these on
 every ``repac`` start.
 """
 

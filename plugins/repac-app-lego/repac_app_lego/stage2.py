@@ -1,6 +1,6 @@
 """Stage 2 on the simulated cell: customised products from the buffer storage.
 
-``python -m repac_skills_lego.stage2 [--state PATH] [--product NAME]...`` (or
+``python -m repac_app_lego.stage2 [--state PATH] [--product NAME]...`` (or
 :func:`run_stage2` from a ``repac`` subcommand) builds the cell, an
 :class:`~repac_core.app.Application` configured for expansion stage 2 with the
 blackboard component (a write-through SQLite file, default
@@ -33,13 +33,13 @@ from repac_core.app import Application
 from repac_core.config import parse_config
 from repac_core.plan import ActionPlan, load_plan
 from repac_core.task import Progress, TaskStatus
+from repac_skills_lego.geometry import centre_on
+from repac_skills_lego.world import SUBTYPES, WorldCopy, supply
 
-from . import products as product_data
+from . import stage2_products as product_data
 from .checks import check_plans
-from .geometry import centre_on
-from .products import GRIPPER, Stage2Data, load_data
 from .seeding import add_objects, missing_objects
-from .world import SUBTYPES, WorldCopy, supply
+from .stage2_products import GRIPPER, Stage2Data, load_data
 
 ROBOT_NAME = "mujoco_cell"
 DEFAULT_STATE = "repac-state.sqlite"
@@ -123,10 +123,10 @@ class Stage2:
             path = self.data.plan_path(name)
             if not path.is_file():
                 raise Stage2Error(f"{path}: no plan file for product {name!r}; "
-                                  "generate it with: python -m repac_skills_lego.products")
+                                  "generate it with: python -m repac_app_lego.stage2_products")
             if path.read_text(encoding="utf-8") != product_data.plan_text(self.data, name):
                 self.out(f"warning: {path} differs from what stage2/products.yaml gives now; "
-                         "regenerate it with: python -m repac_skills_lego.products")
+                         "regenerate it with: python -m repac_app_lego.stage2_products")
             plans.append(load_plan(path, self.app.manager.describe))
         return plans
 
@@ -361,7 +361,7 @@ def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
     from repac_core import SkillsManager
 
-    parser = argparse.ArgumentParser(prog="python -m repac_skills_lego.stage2",
+    parser = argparse.ArgumentParser(prog="python -m repac_app_lego.stage2",
                                      description="Stage 2: customised LEGO products from the buffer storage.")
     configure(parser)
     args = parser.parse_args(argv)

@@ -18,9 +18,15 @@ from repac_core import PlanError, RepacError, SkillDescription
 from repac_core.blackboard import Blackboard
 from repac_core.object_binding import ObjectBinding
 from repac_core.plan import ActionPlan, Ref
-
-from .skills import AssignTarget, LegoSkillError, ObjectSkill
-from .world import ObjectView, WorldCopy, apply_effects, effect_parameters, unmet_preconditions
+from repac_skills_lego.skills import AssignTarget, LegoSkillError, ObjectSkill
+from repac_skills_lego.world import (
+    SUBTYPES,
+    ObjectView,
+    WorldCopy,
+    apply_effects,
+    effect_parameters,
+    unmet_preconditions,
+)
 
 _UNKNOWN = object()  # a value only the run will tell (the result of a step not tried out)
 
@@ -101,8 +107,6 @@ def check_plans(plans: Sequence[ActionPlan], objects: Iterable[Any], skill_class
     ``skill_class``). Raises :class:`repac_core.PlanError` naming the plan, the
     step and every problem; returns the world as the plans would leave it.
     """
-    from .world import SUBTYPES
-
     binding = binding or ObjectBinding(Blackboard(), subtypes=subtypes or SUBTYPES)  # no aliases
     world = WorldCopy(objects)
     for plan in plans:

@@ -11,9 +11,10 @@ from __future__ import annotations
 
 from typing import Any
 
-from .geometry import centre_on
-from .products import GRIPPER, Stage2Data, assembly_steps
-from .world import ObjectView
+from repac_skills_lego.geometry import centre_on
+from repac_skills_lego.world import ObjectView
+
+from .stage2_products import GRIPPER, Stage2Data, assembly_steps
 
 
 def seed_objects(data: Stage2Data) -> list[ObjectView]:

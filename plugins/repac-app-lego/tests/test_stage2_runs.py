@@ -7,7 +7,7 @@ import argparse
 
 from repac_core.blackboard import Blackboard
 
-from repac_skills_lego.stage2 import POSITION_TOLERANCE, ROTATION_TOLERANCE, run_stage2
+from repac_app_lego.stage2 import POSITION_TOLERANCE, ROTATION_TOLERANCE, run_stage2
 
 
 def stage2(manager, state, *products, fresh=False):

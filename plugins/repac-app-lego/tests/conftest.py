@@ -1,4 +1,4 @@
-"""Fixtures: the installed skills manager, the real simulated cell and a real SQLite blackboard."""
+"""Fixtures of the LEGO application's tests: the installed skills manager, the real cell, a real blackboard."""
 
 from __future__ import annotations
 
@@ -12,10 +12,10 @@ import pytest  # noqa: E402
 from repac_core import SkillsManager  # noqa: E402
 from repac_core.blackboard import Blackboard  # noqa: E402
 
-from repac_skills_lego.products import load_data  # noqa: E402
-from repac_skills_lego.stage2 import Stage2, make_application  # noqa: E402
+from repac_app_lego.stage2 import Stage2, make_application  # noqa: E402
+from repac_app_lego.stage2_products import load_data  # noqa: E402
 
-DATA = Path(__file__).resolve().parents[3] / "domains" / "lego"
+DATA = Path(__file__).resolve().parents[3] / "domains" / "lego"  # the human-facing files (the wheel carries copies)
 LEGO_SKILLS = {"pick_brick", "place_brick", "assemble_brick", "assign_target"}
 
 
@@ -28,6 +28,12 @@ def manager() -> SkillsManager:
         pytest.skip(f"needs repac-skills-lego, repac-skills-motion and repac-cell-mujoco installed "
                     f"(missing: {', '.join(sorted(missing)) or 'mujoco_cell'})")
     return manager
+
+
+@pytest.fixture
+def data_dir() -> Path:
+    """The checkout's ``domains/lego``."""
+    return DATA
 
 
 @pytest.fixture(scope="session")

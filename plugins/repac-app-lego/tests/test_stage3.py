@@ -17,7 +17,7 @@ from repac_core.pddl import Domain
 from repac_core.symbols import SymbolMap
 from repac_core.task import TaskStatus
 
-from repac_skills_lego.stage3 import make_application, run_stage3, seed_board, set_up_scene, stage3_files
+from repac_app_lego.stage3 import make_application, run_stage3, seed_board, set_up_scene, stage3_files
 
 DATA = Path(__file__).resolve().parents[3] / "domains" / "lego"
 
@@ -69,7 +69,7 @@ def test_a_small_refill_mission_fills_every_slot(stage3_manager, tmp_path) -> No
 
 
 def test_a_skill_whose_precondition_does_not_hold_is_refused_naming_the_literal(stage3_manager, tmp_path) -> None:
-    from repac_skills_lego.products import load_data
+    from repac_app_lego.stage2_products import load_data
 
     data = load_data(DATA)
     cell = stage3_manager.make_robot("mujoco_cell", {"data_dir": str(DATA)})
@@ -124,7 +124,7 @@ def test_a_brick_moved_after_detection_makes_the_grasp_miss_then_the_robot_looks
         cell.settle(0.1)
         moved.update(detected=first.parameters["brick"], brick=name, to=(x, y), was=tuple(seen[:2]))
 
-    from repac_skills_lego.products import load_data
+    from repac_app_lego.stage2_products import load_data
 
     app_data = load_data(DATA)
     lines: list[str] = []

@@ -9,7 +9,7 @@ from repac_core import PlanError
 from repac_core.blackboard import Blackboard
 from repac_core.task import TaskStatus
 
-from repac_skills_lego.stage2 import Stage2, Stage2Error, make_application, run_stage2
+from repac_app_lego.stage2 import Stage2, Stage2Error, make_application, run_stage2
 
 
 def plan(stage, *steps):

@@ -1,6 +1,6 @@
 """Stage 3 on the simulated cell: the autonomous storage refill (Table 3 of the REpac paper).
 
-``python -m repac_skills_lego.stage3`` (or :func:`run_stage3` from ``repac demo
+``python -m repac_app_lego.stage3`` (or :func:`run_stage3` from ``repac demo
 --stage 3``):
 
 1. the world (simulator side, outside the skills): bricks dropped at seeded
@@ -39,12 +39,12 @@ from repac_core import RepacError
 from repac_core.app import Application
 from repac_core.config import parse_config
 from repac_core.task import Progress, TaskStatus
+from repac_skills_lego.geometry import centre_on
+from repac_skills_lego.world import SUBTYPES
 
-from .geometry import centre_on
 from .options import STAGE3_DEFAULTS, add_stage3_run_options
-from .products import GRIPPER, Stage2Data, load_data
 from .stage2 import ROBOT_NAME, SETTLE, remove_state
-from .world import SUBTYPES
+from .stage2_products import GRIPPER, Stage2Data, load_data
 
 DEFAULT_STATE = "repac-stage3.sqlite"
 STAGE3_FOLDER = "stage3"
@@ -348,7 +348,7 @@ def run_stage3(manager: Any, args: argparse.Namespace,
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    """The command-line options of ``python -m repac_skills_lego.stage3``."""
+    """The command-line options of ``python -m repac_app_lego.stage3``."""
     parser.add_argument("--state", metavar="PATH", default=DEFAULT_STATE,
                         help=f"blackboard file (SQLite; default ./{DEFAULT_STATE}, made afresh every run)")
     add_stage3_run_options(parser)
@@ -360,7 +360,7 @@ def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
     from repac_core import SkillsManager
 
-    parser = argparse.ArgumentParser(prog="python -m repac_skills_lego.stage3",
+    parser = argparse.ArgumentParser(prog="python -m repac_app_lego.stage3",
                                      description="Stage 3: the autonomous storage refill (a mission).")
     configure(parser)
     args = parser.parse_args(argv)
