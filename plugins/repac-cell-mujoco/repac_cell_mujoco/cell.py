@@ -41,13 +41,14 @@ class MujocoCell:
     """The example cell. Build it with :func:`create` or ``MujocoCell(config)``.
 
     Config keys (all optional): ``data_dir`` (folder with the YAML files, default
-    ``$REPAC_LEGO_DATA``, else the files the package carries), ``seed`` (scatter of the
+    ``$REPAC_LEGO_DATA``, else the files the package carries), ``layout`` (a layout
+    file instead of the folder's ``layout.yaml``), ``seed`` (scatter of the
     loose bricks, default 0), ``name`` (robot name, default the arm's name).
     """
 
     def __init__(self, config: dict[str, Any] | None = None) -> None:
         config = dict(config or {})
-        self.data: CellData = load_cell_data(config.get("data_dir"))
+        self.data: CellData = load_cell_data(config.get("data_dir"), config.get("layout"))
         self.seed = int(config.get("seed", 0))
         self.bricks = {b.name: b for b in layout_mod.initial_bricks(self.data, self.seed)}
         self.mjcf_model = scene.build_model(self.data, list(self.bricks.values()))

@@ -97,11 +97,17 @@ def find_data_folder() -> Path:
     return Path(os.environ[DATA_ENV]) if os.environ.get(DATA_ENV) else PACKAGE_DATA
 
 
-def load_cell_data(folder: str | Path | None = None) -> CellData:
-    """Read the four YAML files of the cell from ``folder`` (default: found)."""
+def load_cell_data(folder: str | Path | None = None, layout: str | Path | None = None) -> CellData:
+    """Read the four YAML files of the cell from ``folder`` (default: found).
+
+    ``layout`` names another layout file to use instead of the folder's ``layout.yaml``:
+    an application arranges the table (trays, storage, loose bricks) for its own job on
+    the same hardware (the robot config key ``layout``).
+    """
     folder = Path(folder) if folder is not None else find_data_folder()
     sections = {}
     for name in _FILES:
-        with open(folder / name, encoding="utf-8") as f:
+        path = Path(layout) if name == "layout.yaml" and layout is not None else folder / name
+        with open(path, encoding="utf-8") as f:
             sections[name.removesuffix(".yaml")] = yaml.safe_load(f)
     return CellData(folder=folder, **sections)

@@ -109,8 +109,9 @@ def resting_pose(data: CellData, location: Location, brick_type: str) -> Pose:
 
 
 def locations(data: CellData) -> dict[str, Location]:
-    """All named locations of the cell."""
-    every = [*tray_locations(data), *storage_locations(data), baseplate_location(data)]
+    """All named locations of the cell (a layout may leave the baseplate out)."""
+    plate = [baseplate_location(data)] if "baseplate" in data.layout else []
+    every = [*tray_locations(data), *storage_locations(data), *plate]
     return {loc.name: loc for loc in every}
 
 
@@ -138,12 +139,15 @@ def initial_bricks(data: CellData, seed: int = 0) -> list[BrickInstance]:
     """Bricks at the start: each tray's set in its compartments, then loose ones.
 
     Bricks are named ``brick1``, ``brick2``, ... in that order; loose bricks are
-    scattered in the layout's region with ``seed``.
+    scattered in the layout's region with ``seed``. A tray with no ``set`` starts
+    empty (an order tray, say).
     """
     sets = data.products["sets"]
     compartments = {loc.name: loc for loc in tray_locations(data)}
     placed: list[tuple[str, str, Pose]] = []
     for tray in data.layout["trays"]:
+        if tray.get("set") is None:
+            continue
         for k, brick in enumerate(sets[tray["set"]]["bricks"]):
             pose = resting_pose(data, compartments[f"{tray['name']}_{k}"], brick["type"])
             placed.append((brick["type"], brick["colour"], pose))

@@ -92,6 +92,8 @@ def _static_parts(root: mjcf.RootElement, data: CellData) -> None:
 
 
 def _baseplate(wb: mjcf.Element, data: CellData) -> None:
+    if "baseplate" not in data.layout:  # a layout for another job may leave it out
+        return
     plate = data.layout["baseplate"]
     loc = baseplate_location(data)
     half = [n * data.bricks["pitch"] / 2 for n in plate["studs"]]
