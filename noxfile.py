@@ -71,8 +71,9 @@ def bench(session: nox.Session) -> None:
 
 @nox.session(default=False)
 def demo(session: nox.Session) -> None:
-    """The path users follow: publish the plugins to skill-repo/, install them from there into a
-    fresh robot environment, and run `repac demo` on the simulated cell (posargs go to it)."""
+    """The path users follow: publish the plugins to skill-repo/, install the two applications from
+    there into a fresh robot environment, and run `repac demo` of each on the simulated cell (posargs go
+    to the LEGO one)."""
     tmp = Path(session.create_tmp())
     index = tmp / "skill-repo"  # published afresh, so the demo never installs a stale wheel
     shutil.rmtree(index, ignore_errors=True)
@@ -83,12 +84,16 @@ def demo(session: nox.Session) -> None:
     session.run(python, "-m", "pip", "install", "-q", ".", external=True)
     session.run(repac, "market", "install", *DEMO_PACKAGES, "--index", str(index), external=True)
     session.run(repac, "skills", "list", "--strict", external=True)
-    session.run(repac, "demo", *session.posargs, env={"MUJOCO_GL": "egl"}, external=True)
+    for app in DEMO_APPS:  # posargs go to the LEGO demo (the default application)
+        extra = session.posargs if app == "lego" else ()
+        session.run(repac, "demo", "--app", app, *extra, env={"MUJOCO_GL": "egl"}, external=True)
 
 
-#: What the demo's robot installs from the marketplace: the application (the cell, the skills and
-#: the planners it declares come along as its marketplace dependencies).
-DEMO_PACKAGES = ("repac-app-lego",)
+#: What the demo's robot installs from the marketplace: the two applications (the cell, the skills
+#: and the planners they declare come along as their marketplace dependencies).
+DEMO_PACKAGES = ("repac-app-lego", "repac-app-sorting")
+#: The applications ``nox -s demo`` runs, in order, on the same simulated cell.
+DEMO_APPS = ("lego", "sorting")
 
 
 @nox.session(default=False)

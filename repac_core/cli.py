@@ -20,7 +20,7 @@ from .errors import RepacError
 from .manager import SkillsManager
 from .plan import load_plan
 from .plugins import call_each
-from .reuse import format_reuse, reuse_report
+from .reuse import SkillSet, format_reuse, reuse_report
 from .showing import format_description
 from .task import Progress, TaskStatus
 
@@ -51,9 +51,17 @@ def _skills_reuse(manager: SkillsManager, args: argparse.Namespace) -> int:
         files = [f for p in paths.split(",") for f in (sorted(Path(p).glob("*.yaml")) if Path(p).is_dir() else [Path(p)])]
         if not files:
             raise RepacError(f"stage {name!r}: no plan files in {paths}")
-        stages.append((name, [load_plan(f, manager.describe) for f in files]))
+        stages.append((name, [_domain_actions(f) if f.suffix == ".pddl" else load_plan(f, manager.describe)
+                              for f in files]))
     print(format_reuse(reuse_report(stages, manager.skill_class)))
     return 0
+
+
+def _domain_actions(path: Path) -> SkillSet:
+    """A PDDL domain as the skills its actions name (the planner's plans are made of them)."""
+    from .pddl import Domain
+
+    return SkillSet(str(path), tuple(sorted(Domain.read(path).actions)))
 
 
 class _StepPrinter:
@@ -165,9 +173,11 @@ def build_parser(manager: SkillsManager, argv: Sequence[str] = ()) -> argparse.A
     show.add_argument("name")
     show.set_defaults(handler=_skills_show)
 
-    reuse = skills_commands.add_parser("reuse", help="which skills each stage reuses from the stages before")
+    reuse = skills_commands.add_parser("reuse", help="which skills each stage (or application) reuses from "
+                                                     "those before")
     reuse.add_argument("stages", nargs="+", metavar="STAGE=PATH[,PATH]",
-                       help="a stage name and its plan files or folders of plans, in stage order")
+                       help="a stage (or application) name and its plan files, folders of plans or PDDL "
+                            "domains (their actions), in order")
     reuse.set_defaults(handler=_skills_reuse)
 
     run = commands.add_parser("run", help="run an action plan (YAML) and show its progress")

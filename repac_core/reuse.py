@@ -2,7 +2,10 @@
 
 For each stage, the skills its plans use (with the subordinate skills of the
 composites among them) are split into those a previous stage already used and
-those new in this stage.
+those new in this stage. A "stage" can as well be a whole application: the
+second application's row then says which skills it reused from the first and
+which it added. A stage-3 application's plans are made by the planner from its
+domain's actions, so a PDDL domain counts as a :class:`SkillSet` of its actions.
 """
 
 from __future__ import annotations
@@ -12,6 +15,14 @@ from dataclasses import dataclass
 
 from .composite import CompositeSkill
 from .plan import ActionPlan
+
+
+@dataclass(frozen=True)
+class SkillSet:
+    """Skills used without a plan file naming them: e.g. a domain's actions, which the planner's plans call."""
+
+    name: str
+    skills: tuple[str, ...]
 
 
 @dataclass(frozen=True)
@@ -26,7 +37,7 @@ class StageReuse:
         return len(self.reused) / len(self.skills) if self.skills else 0.0
 
 
-def skills_used(plans: Sequence[ActionPlan], skill_class: Callable[[str], type]) -> set[str]:
+def skills_used(plans: Sequence[ActionPlan | SkillSet], skill_class: Callable[[str], type]) -> set[str]:
     """The skills the plans call, and transitively the skills those composites call."""
     used: set[str] = set()
     pending = [name for plan in plans for name in plan.skills]
@@ -41,7 +52,7 @@ def skills_used(plans: Sequence[ActionPlan], skill_class: Callable[[str], type])
     return used
 
 
-def reuse_report(stages: Sequence[tuple[str, Sequence[ActionPlan]]],
+def reuse_report(stages: Sequence[tuple[str, Sequence[ActionPlan | SkillSet]]],
                  skill_class: Callable[[str], type]) -> list[StageReuse]:
     """One row per stage, in order: which of its skills earlier stages already used."""
     earlier: set[str] = set()
