@@ -56,3 +56,14 @@ def test_stage3_notebook(nb) -> None:
     assert "steps planned by fast_downward" in text
     assert nb.images(book) >= 4
     print(f"03 executed in {seconds:.1f} s")
+
+
+def test_order_picking_notebook(nb) -> None:
+    book, seconds = nb.execute("04_order_picking", [CHECK_DASHBOARD], FAST)
+    text = nb.text(book)
+    assert "DASHBOARD-OK" in text
+    assert "5/5 ordered bricks in their compartments; no other brick moved" in text
+    assert "sorting: reused detect_bricks, grip, move_joints, move_linear, move_to_pose, pick_brick, place_brick; " \
+           "new assign_item" in text
+    assert nb.images(book) >= 3
+    print(f"04 executed in {seconds:.1f} s")
