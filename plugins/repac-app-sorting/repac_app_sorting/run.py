@@ -200,7 +200,8 @@ class SortingRun:
 
     def __init__(self, manager: Any, files: Files, order_file: Path, stage: int, state: Path, seed: int = 0,
                  out: Callable[[str], None] | None = None, backend: str | None = None,
-                 timeout: float | None = None) -> None:
+                 timeout: float | None = None, workdir: str | Path | None = None,
+                 before_mission: Callable[[Application, Any], None] | None = None) -> None:
         from repac_cell_mujoco.data import load_cell_data  # layout data only (no MuJoCo)
 
         if stage not in (2, 3):
@@ -213,12 +214,16 @@ class SortingRun:
             planner["backend"] = backend
         if planner and timeout:
             planner["timeout"] = timeout
+        if planner and workdir:
+            planner["workdir"] = str(workdir)
         if planner:
             self.config.components["planner"] = planner
         self.cell_data = load_cell_data(layout=self.robot_config.get("layout"))
         self.orders = load_orders(order_file, self.cell_data)
         self.slots = order_slots(self.orders, self.cell_data)
         self.plan = plan_data(self.orders, self.slots, Path(order_file).stem)
+        self.report: Any = None  # the mission report of a stage-3 run
+        self.before_mission = before_mission  # (app, mission), after the survey (benchmarks, tests)
         check_skills(manager, self.config, files, self.plan)
 
     def run(self) -> SortingResult:
@@ -280,7 +285,9 @@ class SortingRun:
     def _stage3(self, app: Application) -> list[float]:
         mission = app.planner.load_mission(self.files.mission)
         self.out(f"  mission {self.files.mission.name}: {mission.description}")
-        report = app.run_mission(mission, on_event=lambda text: self.out(f"  -- {text}"))
+        if self.before_mission is not None:
+            self.before_mission(app, mission)
+        report = self.report = app.run_mission(mission, on_event=lambda text: self.out(f"  -- {text}"))
         self.out("  " + report.summary().replace("\n", "\n  "))
         return [a.plan.seconds for a in report.attempts]
 
