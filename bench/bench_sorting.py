@@ -10,8 +10,9 @@ no other brick moved).
 
 Planning: after the survey, before the mission runs, repac's mission -> action plan call
 (mission check, KB -> problem, files, the backend, plan parse and check) and Fast Downward's
-own command line on the same domain and problem files, interleaved, ``REPEAT`` times each;
-the ratio of the medians per layout, and its median per size.
+own command line on the same domain and problem files, after one warm-up call, ``REPEAT``
+times each, interleaved in alternating order; the ratio of the medians per layout, and its
+median per size.
 
 Targets: 20/20 for 4 and 8 bricks; planning within 1.2x the raw backend.
 ``--layouts N`` runs fewer layouts (the figures then say so).
@@ -89,11 +90,14 @@ class PlanningTimes:
 
     def __call__(self, app, mission) -> None:
         repac, raw = [], []
-        for _ in range(REPEAT):
-            start = time.perf_counter()
-            last = app.planner.plan(mission)
-            repac.append(time.perf_counter() - start)
-            raw.append(raw_backend(app.planner, last))
+        last = app.planner.plan(mission)  # warm-up; writes the problem file the raw runs read
+        for i in range(2 * REPEAT):  # alternate which goes first, so neither gains from the order
+            if i % 2 == (i // 2) % 2:
+                start = time.perf_counter()
+                last = app.planner.plan(mission)
+                repac.append(time.perf_counter() - start)
+            else:
+                raw.append(raw_backend(app.planner, last))
         self.repac.append(statistics.median(repac))
         self.raw.append(statistics.median(raw))
 

@@ -1,4 +1,4 @@
-"""Wheels carry their data: the cell and the LEGO application, published to a marketplace and
+"""Wheels carry their data: the cell and the two applications, published to a marketplace and
 installed from it into a fresh virtual environment, work from an empty folder with no checkout
 of this repository in sight (no REPAC_LEGO_DATA, no domains/ above the working directory).
 
@@ -19,14 +19,14 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[3]
 DOMAIN = ROOT / "domains" / "lego"
-PUBLISHED = ("repac-skills-motion", "repac-skills-lego", "repac-skills-vision", "repac-planners",
-             "repac-cell-mujoco", "repac-app-lego")
+PUBLISHED = ("repac-skills-motion", "repac-skills-lego", "repac-skills-vision", "repac-skills-sorting",
+             "repac-planners", "repac-cell-mujoco", "repac-app-lego", "repac-app-sorting")
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(1800)]  # pip installs the cell's dependencies
 
 
 def _run(command: list[str], cwd: Path, timeout: float = 900) -> subprocess.CompletedProcess:
     env = {k: v for k, v in os.environ.items()
-           if k not in ("PYTHONPATH", "VIRTUAL_ENV", "REPAC_INDEX", "REPAC_LEGO_DATA")}
+           if k not in ("PYTHONPATH", "VIRTUAL_ENV", "REPAC_INDEX", "REPAC_LEGO_DATA", "REPAC_SORTING_DATA")}
     env["MUJOCO_GL"] = "egl"
     result = subprocess.run(command, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
     assert result.returncode == 0, f"{' '.join(command)} exited {result.returncode}:\n{result.stdout}\n{result.stderr}"
@@ -45,7 +45,8 @@ def robot_env(tmp_path_factory) -> Path:
     venv.create(env, with_pip=True)
     python = str(env / "bin" / "python")
     _run([python, "-m", "pip", "install", "-q", str(ROOT)], cwd=work)
-    _run([str(env / "bin" / "repac"), "market", "install", "repac-app-lego", "--index", str(index)], cwd=work)
+    _run([str(env / "bin" / "repac"), "market", "install", "repac-app-lego", "repac-app-sorting", "--index",
+          str(index)], cwd=work)
     return env
 
 
@@ -85,3 +86,8 @@ def test_the_application_runs_its_demo_from_an_empty_folder(robot_env, empty) ->
     out = _run([str(robot_env / "bin" / "repac"), "demo", "--stage", "1", "--product", "tower"], cwd=empty).stdout
     assert "3/3 bricks within 1.5 mm and 3 deg" in out and out.count("PASS") == 3
     assert list(empty.iterdir()) == []  # stage 1 writes nothing into the working directory
+
+
+def test_the_second_application_runs_its_demo_from_an_empty_folder(robot_env, empty) -> None:
+    out = _run([str(robot_env / "bin" / "repac"), "demo", "--app", "sorting", "--stage", "2"], cwd=empty).stdout
+    assert "5/5 ordered bricks in their compartments; no other brick moved" in out and "PASS" in out
