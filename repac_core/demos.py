@@ -71,12 +71,14 @@ def add_demo_command(commands: Any, demos: dict[str, Demo], app: str | None) -> 
     """``repac demo [--app NAME] [that application's options]`` (nothing if no demo is installed)."""
     if not demos:
         return
-    chosen = demos.get(app) if app else default_demo(demos)
+    default = default_demo(demos)
+    chosen = demos.get(app) if app else default
     names = ", ".join(sorted(demos))
     parser = commands.add_parser("demo", help=f"an application's demo on its robot (installed: {names})",
                                  description=chosen.help if chosen else None)
     parser.add_argument("--app", choices=sorted(demos), default=chosen.name if chosen else None,
-                        help=f"the application to demonstrate (default: {chosen.name if chosen else 'none'})")
+                        help=f"the application to demonstrate (default: {default.name if default else 'none'}); "
+                             "the options below are the chosen application's")
     if chosen is None:
         parser.set_defaults(handler=lambda manager, args: _no_choice(demos))
         return
