@@ -38,8 +38,3 @@ def files() -> Files:
 def state(tmp_path: Path) -> Path:
     return tmp_path / "repac-sorting.sqlite"
 
-
-def write_order(folder: Path, text: str) -> Path:
-    path = folder / "order.yaml"
-    path.write_text(text, encoding="utf-8")
-    return path

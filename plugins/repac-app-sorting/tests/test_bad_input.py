@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import shutil
+from pathlib import Path
 
 import pytest
-from conftest import DOMAIN, write_order
 from repac_core import SkillsManager
 from repac_core.blackboard import Blackboard
 
@@ -13,12 +13,19 @@ from repac_app_sorting.data import Files
 from repac_app_sorting.orders import OrderError
 from repac_app_sorting.run import SortingError, SortingRun, Unsolvable, make_cell, run_sorting, seed_board
 
+DOMAIN = Path(__file__).resolve().parents[3] / "domains" / "sorting"
 ONE_ORDER = """orders:
   - id: order_1
     tray: tray_1
     items:
       - {{type: {type}, colour: {colour}, quantity: {quantity}}}
 """
+
+
+def write_order(folder: Path, text: str) -> Path:
+    path = folder / "order.yaml"
+    path.write_text(text, encoding="utf-8")
+    return path
 
 
 @pytest.mark.parametrize(("brick_type", "colour", "field", "problem"), [
