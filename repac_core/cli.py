@@ -1,7 +1,7 @@
 """The ``repac`` command: a face over the public API, nothing more.
 
-Plugins add subcommands (the simulated cell adds ``demo``) through the
-``repac_register_commands`` hook.
+Plugins add subcommands through the ``repac_register_commands`` hook; applications
+add their demo to ``repac demo`` through ``repac_register_demos`` (:mod:`repac_core.demos`).
 """
 
 from __future__ import annotations
@@ -16,12 +16,13 @@ from typing import Any
 
 from .app import Application
 from .config import load_config
+from .demos import add_demo_command, chosen_app, collect_demos
 from .errors import RepacError
 from .manager import SkillsManager
 from .plan import load_plan
 from .plan_cli import add_plan_command
 from .plugins import call_each
-from .reuse import format_reuse, reuse_report
+from .reuse import SkillSet, format_reuse, reuse_report
 from .showing import format_description
 from .task import Progress, TaskStatus
 
@@ -52,9 +53,17 @@ def _skills_reuse(manager: SkillsManager, args: argparse.Namespace) -> int:
         files = [f for p in paths.split(",") for f in (sorted(Path(p).glob("*.yaml")) if Path(p).is_dir() else [Path(p)])]
         if not files:
             raise RepacError(f"stage {name!r}: no plan files in {paths}")
-        stages.append((name, [load_plan(f, manager.describe) for f in files]))
+        stages.append((name, [_domain_actions(f) if f.suffix == ".pddl" else load_plan(f, manager.describe)
+                              for f in files]))
     print(format_reuse(reuse_report(stages, manager.skill_class)))
     return 0
+
+
+def _domain_actions(path: Path) -> SkillSet:
+    """A PDDL domain as the skills its actions name (the planner's plans are made of them)."""
+    from .pddl import Domain
+
+    return SkillSet(str(path), tuple(sorted(Domain.read(path).actions)))
 
 
 class _StepPrinter:
@@ -219,7 +228,9 @@ def _add_market_commands(commands: Any) -> None:
 Handler = Callable[[SkillsManager, argparse.Namespace], int]
 
 
-def build_parser(manager: SkillsManager) -> argparse.ArgumentParser:
+def build_parser(manager: SkillsManager, argv: Sequence[str] = ()) -> argparse.ArgumentParser:
+    """The ``repac`` parser; ``argv`` (the command line) tells ``repac demo`` which application's
+    options to add."""
     parser = argparse.ArgumentParser(prog="repac", description="Skills-based robot applications.")
     parser.add_argument("--version", action="version", version=f"repac {_version()}")
     commands = parser.add_subparsers(dest="command", required=True)
@@ -233,9 +244,11 @@ def build_parser(manager: SkillsManager) -> argparse.ArgumentParser:
     show.add_argument("name")
     show.set_defaults(handler=_skills_show)
 
-    reuse = skills_commands.add_parser("reuse", help="which skills each stage reuses from the stages before")
+    reuse = skills_commands.add_parser("reuse", help="which skills each stage (or application) reuses from "
+                                                     "those before")
     reuse.add_argument("stages", nargs="+", metavar="STAGE=PATH[,PATH]",
-                       help="a stage name and its plan files or folders of plans, in stage order")
+                       help="a stage (or application) name and its plan files, folders of plans or PDDL "
+                            "domains (their actions), in order")
     reuse.set_defaults(handler=_skills_reuse)
 
     run = commands.add_parser("run", help="run an action plan (YAML) and show its progress")
@@ -262,6 +275,10 @@ def build_parser(manager: SkillsManager) -> argparse.ArgumentParser:
 
     for plugin, error in call_each(manager.plugin_manager, "repac_register_commands", lambda _: register):
         print(f"repac: plugin {plugin} could not add its commands: {error}", file=sys.stderr)
+    demos, failed = collect_demos(manager.plugin_manager)
+    for plugin, error in failed:
+        print(f"repac: plugin {plugin} could not add its demo: {error}", file=sys.stderr)
+    add_demo_command(commands, demos, chosen_app(argv))
     return parser
 
 
@@ -296,7 +313,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _main(argv: Sequence[str] | None, words: tuple[str, ...]) -> int:
     manager = SkillsManager(installed=words not in _NO_PLUGINS)
     manager.load()
-    parser = build_parser(manager)
+    parser = build_parser(manager, sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
     try:
         return args.handler(manager, args)
