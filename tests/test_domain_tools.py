@@ -219,7 +219,7 @@ def _printed_plan(lines: list[str]) -> str:
 def test_the_stage3_refill_runs_on_the_generated_domain_and_its_plan_is_valid_in_the_hand_written_one(
         lego_manager, capsys, tmp_path, backend) -> None:
     """The real cell, detection and planner; the world checked in the simulation by run_stage3."""
-    stage3 = pytest.importorskip("repac_skills_lego.stage3")
+    stage3 = pytest.importorskip("repac_app_lego.stage3")
     missing = {"detect_bricks", "find_missing_parts"} - set(lego_manager.skills)
     if missing or "mujoco_cell" not in lego_manager.robots or backend not in lego_manager.planners:
         pytest.skip("needs repac-cell-mujoco, repac-skills-vision and repac-planners")
