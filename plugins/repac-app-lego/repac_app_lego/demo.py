@@ -25,7 +25,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from repac_cell_mujoco.data import CellData, load_cell_data
 from repac_cell_mujoco.plugin import ROBOT_NAME
@@ -33,8 +33,10 @@ from repac_core.errors import RepacError
 from repac_core.plan import ActionPlan, load_plan
 from repac_core.task import Progress, TaskStatus
 
-from . import products
 from .data import find_data_folder
+
+if TYPE_CHECKING:  # the plan generator imports MuJoCo's maths: loaded when a stage-1 run starts
+    from . import products
 
 POSITION_TOLERANCE = 1.5e-3  # m
 ROTATION_TOLERANCE = 3.0  # deg
@@ -70,6 +72,8 @@ class Stage1:
 
 def prepare(manager: Any, names: Sequence[str] | None = None, data_dir: str | Path | None = None) -> Stage1:
     """Check the product data and load the plans; raises RepacError before anything moves."""
+    from . import products
+
     data = load_cell_data(data_dir or find_data_folder())
     products.check_products(data)
     known = products.product_names(data)
@@ -113,6 +117,8 @@ def run_products(app: Any, cell: Any, stage: Stage1,
                  ) -> list[Placement]:
     """Run every plan of ``stage`` on ``app`` and measure each product's bricks."""
     from repac_cell_mujoco.routines import placement_error
+
+    from . import products
 
     out = []
     for name, plan in stage.plans.items():

@@ -1,0 +1,72 @@
+"""Start-up time of the ``repac`` command with every plugin of this repository installed.
+
+``repac --help`` and ``repac skills list`` load every installed plugin (they must, to list
+its commands and skills) but should import no simulator, renderer or planner: plugins
+register cheaply and import heavy modules when a skill, robot or backend is first used.
+
+Baselines, measured in the same run: ``python -c pass`` (the interpreter alone) and
+``pytest --version`` (a plugin host of similar size). Each figure is the best of
+``REPEAT`` interleaved runs (noise on a shared machine only adds time). Target: each
+``repac`` command <= 0.35 s, and the modules it imports include no MuJoCo, dm_control,
+scipy, tarski or planner.
+
+    python bench/bench_cli.py
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+
+REPEAT = 11
+TARGET = 0.35  # s
+HEAVY = ("mujoco", "dm_control", "scipy", "tarski", "pyperplan", "driver", "meshcat", "numpy")
+
+COMMANDS = {
+    "python -c pass": [sys.executable, "-c", "pass"],
+    "pytest --version": [sys.executable, "-m", "pytest", "--version"],
+    "repac --help": [sys.executable, "-m", "repac_core", "--help"],
+    "repac skills list": [sys.executable, "-m", "repac_core", "skills", "list"],
+}
+
+
+def _once(argv: list[str]) -> float:
+    start = time.perf_counter()
+    subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True)
+    return time.perf_counter() - start
+
+
+def heavy_imports(words: list[str]) -> list[str]:
+    """The heavy top-level packages ``repac WORDS`` imports (read off ``-X importtime``)."""
+    done = subprocess.run([sys.executable, "-X", "importtime", "-m", "repac_core", *words],
+                          capture_output=True, text=True, check=True)
+    names = {line.rsplit("|", 1)[-1].strip().split(".")[0] for line in done.stderr.splitlines()
+             if line.startswith("import time:")}
+    return sorted(n for n in names if n in HEAVY)
+
+
+def main() -> int:
+    env_note = "MUJOCO_GL unset" if "MUJOCO_GL" not in os.environ else f"MUJOCO_GL={os.environ['MUJOCO_GL']}"
+    best = dict.fromkeys(COMMANDS, float("inf"))
+    for _ in range(REPEAT):
+        for name, argv in COMMANDS.items():
+            best[name] = min(best[name], _once(argv))
+    base, host = best["python -c pass"], best["pytest --version"]
+    print(f"start-up, best of {REPEAT} interleaved runs ({env_note}):")
+    print(f"  python -c pass     {base:6.3f} s  (baseline: the interpreter)")
+    print(f"  pytest --version   {host:6.3f} s  (baseline: a plugin host)")
+    ok = True
+    for name in ("repac --help", "repac skills list"):
+        figure = best[name]
+        heavy = heavy_imports(COMMANDS[name][3:])
+        ok &= figure <= TARGET and not heavy
+        print(f"  {name:<18} {figure:6.3f} s  = {figure / host:4.2f}x pytest --version, "
+              f"{figure / base:4.1f}x python; target <= {TARGET} s: {'PASS' if figure <= TARGET else 'MISS'}; "
+              f"heavy imports: {', '.join(heavy) or 'none'}")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
