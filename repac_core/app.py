@@ -9,6 +9,7 @@ from typing import Any
 from .config import DEFAULT_FILE, AppConfig, load_config
 from .controller import RobotController
 from .errors import ConfigError, PluginError, RepacError
+from .limits import TimeLimits
 from .manager import SkillsManager
 from .plan import ActionPlan, load_plan, parse_plan
 from .task import Progress, Task, TaskController
@@ -44,9 +45,17 @@ class Application:
         self.services = services
         self.context = self.manager.context(robot=robot, services=services)
         hook = self.manager.plugin_manager.hook
-        self.tasks = TaskController(self.manager.create, self.context, on_progress)
+        self.tasks = TaskController(self.manager.create, self.context, on_progress, self._limits())
         self.controller = RobotController(self.tasks, on_task=lambda what, task: (
             hook.repac_task_started(task=task) if what == "started" else hook.repac_task_finished(task=task)))
+
+    def _limits(self) -> TimeLimits:
+        """The watchdog's time limits: the configuration's over what the skills declare."""
+        for name in self.config.watchdog.skills:
+            if name not in self.manager.skills:
+                raise ConfigError(self.config.source, f"watchdog.skills.{name}",
+                                  f"no installed skill {name!r}")
+        return TimeLimits(self.config.watchdog, ((n, e.value) for n, e in self.manager.skills.items()))
 
     def _build(self, key: str, make: Callable[[str, dict[str, Any]], Any], name: str,
                settings: dict[str, Any]) -> Any:

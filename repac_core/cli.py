@@ -16,6 +16,7 @@ from typing import Any
 from .app import Application
 from .config import load_config
 from .errors import RepacError
+from .interrupts import Interrupted, StopOnSignals
 from .manager import SkillsManager
 from .plan import load_plan
 from .plugins import call_each
@@ -72,6 +73,12 @@ class _StepPrinter:
 
 
 def _run(manager: SkillsManager, args: argparse.Namespace) -> int:
+    """``repac run``: Ctrl-C or SIGTERM stops the plan (a second Ctrl-C aborts it), exit 130 / 143."""
+    with StopOnSignals("repac run") as guard:
+        return guard.exit_code(_run_plan(manager, args))
+
+
+def _run_plan(manager: SkillsManager, args: argparse.Namespace) -> int:
     config = load_config(args.config) if args.config else None
     app = Application.from_file(None, manager=manager) if config is None else Application(config, manager=manager)
     try:
@@ -88,6 +95,12 @@ def _run(manager: SkillsManager, args: argparse.Namespace) -> int:
 
 
 def _mission(manager: SkillsManager, args: argparse.Namespace) -> int:
+    """``repac mission``: signals as for ``repac run``."""
+    with StopOnSignals("repac mission") as guard:
+        return guard.exit_code(_run_mission(manager, args))
+
+
+def _run_mission(manager: SkillsManager, args: argparse.Namespace) -> int:
     app = Application.from_file(args.config, manager=manager)
     try:
         planner = app.planner
@@ -208,14 +221,19 @@ _NO_PLUGINS = {("market", "search"), ("market", "show"), ("market", "list"), ("m
                ("market", "publish"), ("skill", "new")}
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    words = tuple(sys.argv[1:] if argv is None else argv)[:2]
-    manager = SkillsManager(installed=words not in _NO_PLUGINS)
-    manager.load()
+def main(argv: Sequence[str] | None = None, manager: SkillsManager | None = None) -> int:
+    """The ``repac`` command; ``manager`` (already loaded) instead of the installed plugins."""
+    if manager is None:
+        words = tuple(sys.argv[1:] if argv is None else argv)[:2]
+        manager = SkillsManager(installed=words not in _NO_PLUGINS)
+        manager.load()
     parser = build_parser(manager)
     args = parser.parse_args(argv)
     try:
         return args.handler(manager, args)
+    except Interrupted as error:  # a signal stopped the run before a task could start
+        print(f"repac: {error}", file=sys.stderr)
+        return error.exit_code
     except RepacError as error:
         print(f"repac: error: {error}", file=sys.stderr)
         return 2

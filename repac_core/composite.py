@@ -420,6 +420,15 @@ class CompositeSkill(Skill):
     def _child(self) -> Skill | None:
         return self.flow_run.child if self.flow_run else None
 
+    @property
+    def subordinate(self) -> Skill | None:
+        return self._child()
+
+    def _force_aborted(self, reason: str) -> None:
+        if self.flow_run:  # a script waiting for a call must not wait for ever
+            self.flow_run.cancel()
+        super()._force_aborted(reason)
+
     def on_holding(self) -> bool | None:
         return forward(self._child(), State.HOLDING)
 

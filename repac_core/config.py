@@ -12,6 +12,9 @@
     [components.blackboard]   # stage 2 and 3 only; each table goes to the component's factory
     path = "repac-state.sqlite"
 
+    [watchdog]                # time limits of acting states, in seconds (repac_core.limits)
+    stopping = 5.0
+
 Each stage is switched on here, never by editing skills: a stage-1 application
 has no components, so no blackboard, knowledge-base or planner code is loaded.
 """
@@ -24,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import ConfigError
+from .limits import WatchdogConfig, parse_watchdog
 
 #: The components each expansion stage adds to the one before.
 STAGE_COMPONENTS: dict[int, frozenset[str]] = {
@@ -42,6 +46,7 @@ class AppConfig:
     robot_config: dict[str, Any] = field(default_factory=dict)
     components: dict[str, dict[str, Any]] = field(default_factory=dict)
     source: str = "<defaults>"
+    watchdog: WatchdogConfig = field(default_factory=WatchdogConfig)
 
 
 def load_config(path: str | Path) -> AppConfig:
@@ -61,8 +66,8 @@ def parse_config(data: dict[str, Any], source: str = "<config>") -> AppConfig:
         return ConfigError(source, key, problem)
 
     for key in data:
-        if key not in ("application", "robot", "components"):
-            raise fail(key, "unknown section (sections: application, robot, components)")
+        if key not in ("application", "robot", "components", "watchdog"):
+            raise fail(key, "unknown section (sections: application, robot, components, watchdog)")
     app = _table(data, "application", fail)
     for key in app:
         if key not in ("name", "stage"):
@@ -89,7 +94,9 @@ def parse_config(data: dict[str, Any], source: str = "<config>") -> AppConfig:
             raise fail(f"components.{component}", "must be a table")
     for component in sorted(allowed - set(components)):
         raise fail(f"components.{component}", f"missing: stage {stage} needs it")
-    return AppConfig(name, stage, robot_name, robot, {k: dict(v) for k, v in components.items()}, source)
+    watchdog = parse_watchdog(data.get("watchdog", {}), fail)
+    return AppConfig(name, stage, robot_name, robot, {k: dict(v) for k, v in components.items()}, source,
+                     watchdog)
 
 
 def _table(data: dict[str, Any], key: str, fail: Any) -> dict[str, Any]:

@@ -9,19 +9,28 @@ cycle at a time, so a hold, stop or abort takes effect at the next cycle.
 Developers fill in the ``on_<state>`` routines. Each is called once per control
 cycle while the skill is in that state and returns ``True`` (or ``None``) when
 the state's work is done, ``False`` to be called again at the next cycle.
+
+Blocking routines are not allowed: a routine does one cycle of work and returns
+(wait by returning ``False``, not by sleeping). The task controller's watchdog
+answers commands while a routine overruns and ends a skill that stays in an
+acting state past its time limit (:attr:`Skill.time_limits`) ABORTED, but a
+Python thread cannot be killed: a routine that never returns keeps its thread.
 """
 
 from __future__ import annotations
 
+import os
 import threading
 import time
-from collections.abc import Callable
+import traceback
+from collections.abc import Callable, Mapping
 from typing import Any, ClassVar
 
 from .context import SkillContext
 from .description import SkillDescription
-from .errors import RepacError, SkillFailed, TransitionError
+from .errors import DescriptionError, RepacError, SkillFailed, TransitionError
 from .events import Observer, StatusEvent
+from .limits import Limits, check_limits
 from .robot import Motion, Robot
 from .states import RESTING, ROUTINE_DONE, Command, State, next_state
 from .values import check_value
@@ -46,6 +55,21 @@ class Skill:
     description: ClassVar[SkillDescription]
     #: Seconds between control cycles while acting; 0 runs cycles back to back.
     cycle_time: ClassVar[float] = 0.0
+    #: Longest time, in seconds, the skill may stay in each acting state at a stretch
+    #: (``{"EXECUTE": 30.0}``; None: no limit). The configuration's ``[watchdog]`` table
+    #: may override it; :mod:`repac_core.limits` says how limits combine.
+    time_limits: ClassVar[Mapping[str, float | None]] = {}
+    _time_limits: ClassVar[Limits] = {}
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if "time_limits" in cls.__dict__:  # checked once, where it is declared
+            description = cls.__dict__.get("description")
+            name = getattr(description, "name", cls.__name__)
+            try:
+                cls._time_limits = check_limits(cls.time_limits)
+            except ValueError as error:
+                raise DescriptionError(name, "time_limits", str(error)) from None
 
     def __init__(self, context: SkillContext | None = None, name: str | None = None) -> None:
         self.context = context or SkillContext()
@@ -59,6 +83,7 @@ class Skill:
         self.object_results: dict[str, dict[str, Any]] = {}
         self._prepared = False
         self._state = State.IDLE
+        self._since = time.monotonic()  # when the current state was entered (the watchdog reads it)
         self._lock = threading.Condition(threading.RLock())
         self._drive = threading.Lock()
         self._observers: list[Observer] = list(self.context.observers)
@@ -76,18 +101,66 @@ class Skill:
     def state(self) -> State:
         return self._state
 
+    @property
+    def subordinate(self) -> Skill | None:
+        """The skill this one drives right now (a composite's running child), if any."""
+        return None
+
     def subscribe(self, observer: Observer) -> Callable[[], None]:
         """Call ``observer`` on every state change; returns an unsubscribe function."""
         self._observers.append(observer)
         return lambda: self._observers.remove(observer)
 
     def _move(self, target: State, detail: str = "") -> None:
-        """Change state and publish the event (caller holds the lock)."""
+        """Change state and publish the event (caller holds the lock).
+
+        An observer that raises (a ``repac_skill_status`` hook, say) does not stop the
+        others; the skill then aborts with the error, which so reaches the task's report.
+        """
         event = StatusEvent(self.name, self._state, target, time.time(), detail, self.error)
-        self._state = target
+        self._state, self._since = target, time.monotonic()
+        failed: tuple[Observer, BaseException] | None = None
         for observer in self._observers:
-            observer(event)
+            try:
+                observer(event)
+            except Exception as error:  # noqa: BLE001 - one broken observer must not break the skill's states
+                failed = failed or (observer, error)
         self._lock.notify_all()
+        if failed is not None:
+            self._observer_failed(event, *failed)
+
+    def _observer_failed(self, event: StatusEvent, observer: Observer, error: BaseException) -> None:
+        name = getattr(observer, "__qualname__", None) or type(observer).__name__
+        message = f"status observer {name} failed on '{event}': {describe_error(error)}"
+        if self._state in (State.ABORTING, State.ABORTED):
+            self.error = self.error or message
+        else:
+            self.error = message
+            self._move(State.ABORTING, "a status observer failed")
+
+    def _expire(self, state: State, since: float, reason: str) -> bool:
+        """The watchdog: ``state``, entered at ``since``, lasted too long. ABORTING is ended at
+        once (ABORTED), any other state aborts; False if the skill has moved on meanwhile."""
+        with self._lock:
+            if self._state is not state or self._since != since:
+                return False
+            if state is State.ABORTING:
+                self._force_aborted(reason)
+            else:
+                self.error = reason
+                self._move(State.ABORTING, "time limit")
+            return True
+
+    def _force_aborted(self, reason: str) -> None:
+        """ABORTED without running (the rest of) ``on_aborting``: the watchdog's last resort."""
+        with self._lock:
+            if self._state in RESTING:
+                return
+            self.error = f"{self.error}; {reason}" if self.error and reason not in self.error else reason
+            if self._state is not State.ABORTING:
+                self._move(State.ABORTING, "time limit")
+            if self._state is State.ABORTING:
+                self._move(State.ABORTED, "time limit: routine did not finish")
 
     # -- commands ----------------------------------------------------------------
     def _command(self, command: Command, detail: str = "") -> None:
@@ -158,13 +231,16 @@ class Skill:
             except Exception as error:  # a routine failed: the table says abort
                 self._fail(state, error)
                 return self._state
+            except BaseException as error:  # SystemExit, KeyboardInterrupt: abort, and let it go on up
+                self._fail(state, error)
+                raise
             if done is not False:
                 with self._lock:
                     if self._state is state:  # a command may have moved us meanwhile
                         self._move(ROUTINE_DONE[state])
             return self._state
 
-    def _fail(self, state: State, error: Exception) -> None:
+    def _fail(self, state: State, error: BaseException) -> None:
         with self._lock:
             self.error = f"{type(error).__name__}: {error}" if not isinstance(error, RepacError) else str(error)
             if state is State.ABORTING:
@@ -306,3 +382,13 @@ class PrimitiveSkill(Skill):
         return True
 
     on_clearing = on_resetting
+
+
+def describe_error(error: BaseException) -> str:
+    """``Type: message (in function, file:line)``: the innermost frame names the code that raised."""
+    text = f"{type(error).__name__}: {error}" if str(error) else type(error).__name__
+    frames = traceback.extract_tb(error.__traceback__)
+    if frames:
+        frame = frames[-1]
+        text += f" (in {frame.name}, {os.path.basename(frame.filename)}:{frame.lineno})"
+    return text

@@ -207,7 +207,18 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def handler(manager: Any, args: argparse.Namespace) -> int:
-    """``repac demo``: the chosen stage, or all three in a row; non-zero if any stage fails."""
+    """``repac demo``: the chosen stage, or all three in a row; non-zero if any stage fails.
+
+    Ctrl-C or SIGTERM stops the running plan through the state table (a second Ctrl-C
+    aborts it) and ends the demo with exit 130 / 143 (:class:`repac_core.interrupts.StopOnSignals`).
+    """
+    from repac_core.interrupts import StopOnSignals
+
+    with StopOnSignals("repac demo") as guard:
+        return guard.exit_code(_run_stages(manager, args, guard))
+
+
+def _run_stages(manager: Any, args: argparse.Namespace, guard: Any) -> int:
     stages = [args.stage] if args.stage else list(STAGES)
     if args.product and len(stages) > 1:
         print("repac demo: --product needs --stage 1 or --stage 2 (the products differ between stages)",
@@ -218,6 +229,8 @@ def handler(manager: Any, args: argparse.Namespace) -> int:
         return 2
     status: dict[int, int] = {}
     for number in stages:
+        if guard.signal is not None:
+            break
         if len(stages) > 1:
             print(f"\n=== stage {number} ===", flush=True)
         try:
