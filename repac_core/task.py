@@ -293,13 +293,15 @@ class TaskController:
             outcome = self._run_step(task, index, step)
             if outcome is not None:
                 return outcome
-        if not self._wait_while_held(task, final=True):  # a hold or stop that came as the last step ended
-            last = steps[-1]
-            word = "aborted" if task._request == "abort" else "stopped"
-            return (TaskStatus.FAILED if word == "aborted" else TaskStatus.STOPPED,
-                    StepFailure(last.id, last.skill, "COMPLETE", self._why(task, f"{word} on request after "
-                                                                                 "its last step")))
+        if not self._wait_while_held(task, final=True):  # a stop or abort that came as the last step ended
+            return self._ended_between(task, steps[-1], "COMPLETE", "after its last step")
         return TaskStatus.DONE, None
+
+    def _ended_between(self, task: Task, step: Step, state: str, when: str) -> tuple[TaskStatus, StepFailure]:
+        """A stop (the task ends stopped) or an abort (failed) between two steps."""
+        aborted = task._request == "abort"
+        what = self._why(task, f"{'aborted' if aborted else 'stopped'} on request {when}")
+        return TaskStatus.FAILED if aborted else TaskStatus.STOPPED, StepFailure(step.id, step.skill, state, what)
 
     def _publish(self, task: Task, index: int, step: Step, status: str) -> str | None:
         """Tell ``on_progress``; returns what went wrong in the callback, if anything."""
@@ -317,8 +319,7 @@ class TaskController:
     def _run_step(self, task: Task, index: int, step: Step) -> tuple[TaskStatus, StepFailure] | None:
         """Run one step; None when it is done and the plan goes on, else the task's outcome."""
         if not self._wait_while_held(task):
-            return TaskStatus.STOPPED, StepFailure(step.id, step.skill, "IDLE",
-                                                   self._why(task, "stopped on request before it started"))
+            return self._ended_between(task, step, "IDLE", "before it started")
         broken = self._publish(task, index, step, "started")
         if broken:
             return self._fail(task, index, step, "IDLE", broken, publish=False)
