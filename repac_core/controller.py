@@ -109,11 +109,17 @@ class RobotController:
             return None
         return task
 
+    def resume(self) -> None:
+        """Accept tasks again after :meth:`interrupt` (the signal guard's block has ended)."""
+        with self._lock:
+            self._refusing = None
+
     def shutdown(self, timeout: float | None = None) -> None:
-        """Finish the queued tasks, then end the worker thread."""
+        """Finish the queued tasks, then end the worker and watchdog threads."""
         with self._lock:
             worker = self._worker
         if worker is None:
+            self.tasks.watchdog.close()
             return
         self._queue.put(None)
         deadline = None if timeout is None else time.monotonic() + timeout
@@ -128,6 +134,7 @@ class RobotController:
                 break
         with self._lock:
             self._worker = None
+        self.tasks.watchdog.close()
 
     # -- the worker ---------------------------------------------------------------------
     def _start_worker(self, abandoned: Task | None) -> threading.Thread:

@@ -73,17 +73,30 @@ def repac_register_services(register: Callable[[str, Callable[..., Any]], None])
 # -- observation -------------------------------------------------------------------
 @hookspec
 def repac_skill_status(event: Any) -> None:
-    """Called for every state change of every skill the task controller runs."""
+    """Called for every state change of every skill the task controller runs.
+
+    Called synchronously on the thread that changed the state (often the one driving
+    the robot): keep it quick and never block. An exception aborts that skill, so
+    its task fails with the error; the other observers still get the event.
+    """
 
 
 @hookspec
 def repac_task_started(task: Any) -> None:
-    """Called when the robot controller starts a task."""
+    """Called when the robot controller starts a task, before its first step.
+
+    An exception fails that task without running it (the error is its report);
+    the next task runs.
+    """
 
 
 @hookspec
 def repac_task_finished(task: Any) -> None:
-    """Called when a task has ended (done, failed or stopped); ``task.status`` says which."""
+    """Called when a task has ended (done, failed or stopped); ``task.status`` says which.
+
+    ``task.wait()`` returns only after this hook; an exception makes the task failed
+    with the error added to its report.
+    """
 
 
 # -- command line --------------------------------------------------------------------

@@ -9,7 +9,7 @@
 While the block runs, the first SIGINT or SIGTERM stops the running task of every
 robot controller of the process (the skill goes STOPPING -> STOPPED, the task
 ends "stopped", its report names the signal), cancels their queued tasks and
-makes them refuse new ones (:class:`Interrupted`); the block then finishes as
+makes them refuse new ones (:class:`Interrupted`) until the block ends; it then finishes as
 usual and :meth:`StopOnSignals.exit_code` gives 128 + the signal's number. A
 second signal aborts the running task (ABORTING -> ABORTED); a third raises
 ``KeyboardInterrupt``, for when even the abort does not end. Handlers can only be
@@ -59,6 +59,7 @@ class StopOnSignals:
         self.signal: int | None = None
         self.count = 0
         self._previous: dict[int, Any] = {}
+        self._told: list[Any] = []
 
     def __enter__(self) -> StopOnSignals:
         if threading.current_thread() is threading.main_thread():
@@ -70,6 +71,9 @@ class StopOnSignals:
         for signum, handler in self._previous.items():
             signal.signal(signum, handler)
         self._previous.clear()
+        for controller in self._told:  # the interrupted run is over: controllers that live on accept tasks
+            controller.resume()
+        self._told.clear()
 
     def exit_code(self, code: int) -> int:
         """``code``, or 128 + the signal's number once a signal was received."""
@@ -84,7 +88,9 @@ class StopOnSignals:
             self._say(f"{name} again: giving up")
             raise KeyboardInterrupt
         abort = self.count == 2
-        told = [c.interrupt(self.signal, abort=abort) for c in list(_controllers)]
+        controllers = list(_controllers)
+        self._told += [c for c in controllers if c not in self._told]
+        told = [c.interrupt(self.signal, abort=abort) for c in controllers]
         what = "aborting" if abort else "stopping"
         if any(told):
             hint = "; again to abort" if not abort else ""

@@ -446,8 +446,10 @@ class TaskController:
             if task._abandoned or not task._driving or skill is None:
                 return  # the driving thread got out meanwhile
             task._abandoned = True
-        for inner in reversed(list(chain(skill))):
-            inner._force_aborted("timeout")
+        skills = list(chain(skill))
+        reason = next((inner.error for inner in reversed(skills) if inner.error), "") or "timeout"
+        for inner in reversed(skills):  # innermost first: the error that caused it reaches the top
+            inner._force_aborted(reason)
         index = task.current_step
         step = task.plan.steps[index]
         error = (f"{skill.error}; the routine did not return, so the thread driving the skill was "

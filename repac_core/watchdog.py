@@ -57,6 +57,7 @@ class Watchdog:
         self._cond = threading.Condition(threading.Lock())  # a leaf lock: nothing is taken while holding it
         self._task: Any = None
         self._dirty = False
+        self._closed = False
         self._thread: threading.Thread | None = None
 
     # -- from the driving thread and command threads -------------------------------
@@ -64,8 +65,8 @@ class Watchdog:
         """Supervise ``task`` from now on (one task at a time)."""
         task._wake = self.poke
         with self._cond:
-            self._task, self._dirty = task, True
-            if self._thread is None:
+            self._task, self._dirty, self._closed = task, True, False
+            if self._thread is None or not self._thread.is_alive():
                 self._thread = threading.Thread(target=self._main, name="repac-watchdog", daemon=True)
                 self._thread.start()
             self._cond.notify()
@@ -75,6 +76,12 @@ class Watchdog:
             if self._task is task:
                 self._task, self._dirty = None, True
                 self._cond.notify()
+
+    def close(self) -> None:
+        """End the watchdog thread (a later :meth:`watch` starts a new one)."""
+        with self._cond:
+            self._closed, self._dirty, self._thread = True, True, None
+            self._cond.notify()
 
     def poke(self) -> None:
         """Look again now (a command was posted)."""
@@ -95,6 +102,8 @@ class Watchdog:
                 if not self._dirty:
                     self._cond.wait(timeout)
                 self._dirty = False
+                if self._closed:
+                    return
                 task = self._task
             try:
                 timeout = self._check(task) if task is not None else None

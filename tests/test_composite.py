@@ -250,3 +250,71 @@ def test_composites_are_checked_when_they_register():
     assert "needs skill(s) not installed: teleport" in reasons["needs_missing"]
     assert "unknown flow style 'behaviour_tree'" in reasons["unknown_style"]
     assert set(manager.skills) == {"counter"}
+
+
+# -- the watchdog inside composites (issue 11.3) ------------------------------------------
+class Stuck(Counter):
+    """A child whose ``on_execute`` blocks until the test lets it go."""
+
+    description = SkillDescription("stuck", "blocks in EXECUTE")
+    time_limits = {"EXECUTE": 0.2, "ABORTING": 0.2}
+    inside, release = threading.Event(), threading.Event()
+
+    def on_execute(self):
+        type(self).inside.set()
+        type(self).release.wait(60)
+        return True
+
+
+class Lingers(Counter):
+    description = SkillDescription("lingers", "never finishes EXECUTE, but returns every cycle")
+    time_limits = {"EXECUTE": 0.2}
+
+    def on_execute(self):
+        return False
+
+
+class RunsStuck(CompositeSkill):
+    description = SkillDescription("runs_stuck", "a state machine whose child blocks")
+    flow = StateMachine("block", {"block": Call("stuck")})
+
+
+class ScriptsLingers(CompositeSkill):
+    description = SkillDescription("scripts_lingers", "a script whose child overruns its limit")
+    uses = frozenset({"lingers"})
+
+    def script(self):
+        self.call("lingers")
+
+
+def test_a_childs_time_limit_fails_the_composite_with_the_childs_timeout():
+    from repac_core.app import Application
+    from repac_core.task import TaskStatus
+
+    app = Application(manager=manager_with(Counter, Lingers, ScriptsLingers))
+    try:
+        task = app.run(app.parse_plan({"steps": [{"skill": "scripts_lingers"}]}), timeout=30)
+        assert task.status is TaskStatus.FAILED and task.failure.state == "ABORTED"
+        assert "timeout: skill 'lingers' stayed in EXECUTE longer than its limit of 0.2 s" in task.failure.error
+    finally:
+        app.close()
+
+
+def test_a_child_stuck_in_a_routine_is_given_up_with_its_parent_and_the_queue_goes_on():
+    from repac_core.app import Application
+    from repac_core.task import TaskStatus
+
+    Stuck.inside.clear()
+    Stuck.release.clear()
+    app = Application(manager=manager_with(Counter, Stuck, RunsStuck))
+    try:
+        stuck = app.submit(app.parse_plan({"steps": [{"skill": "runs_stuck"}]}))
+        after = app.submit(app.parse_plan({"steps": [{"skill": "counter"}]}))
+        assert Stuck.inside.wait(30)
+        assert stuck.wait(30) is TaskStatus.FAILED
+        assert "skill 'stuck' stayed in EXECUTE longer than its limit" in stuck.failure.error
+        assert "abandoned" in stuck.failure.error
+        assert after.wait(30) is TaskStatus.DONE
+    finally:
+        Stuck.release.set()
+        app.close()
