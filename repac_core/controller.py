@@ -151,9 +151,10 @@ class RobotController:
         if abandoned is not None:
             self._finish(abandoned)
         while (task := self._queue.get()) is not None:
+            self._current = task  # first: an interrupt between the two lines must reach it
             if not task._claim():
+                self._current = None
                 continue  # cancelled while queued
-            self._current = task
             try:
                 self._run(task)
             except BaseException as error:  # noqa: BLE001 - a bug must not end the queue silently

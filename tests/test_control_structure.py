@@ -259,3 +259,24 @@ def test_run_raises_when_the_skill_does_not_complete():
     with pytest.raises(SkillFailed, match="ABORTED: OSError: sensor unplugged"):
         skill.run()
     assert skill.state is S.ABORTED and skill.state in RESTING
+
+
+def test_system_exit_in_a_routine_aborts_the_skill_and_goes_on_up_to_the_driver():
+    class Exits(Counter):
+        def on_execute(self):
+            raise SystemExit(2)
+
+    skill = Exits()
+    skill.start()
+    with pytest.raises(SystemExit):
+        skill.spin()
+    assert skill.state is S.ABORTING and skill.error == "SystemExit: 2"
+    assert skill.spin() is S.ABORTED, "the abort routine still runs when the driver goes on"
+
+
+def test_time_limits_are_declared_per_acting_state_and_checked_once():
+    class Limited(Counter):
+        time_limits = {"execute": 2.5, S.STOPPING: None}
+
+    assert Limited._time_limits == {S.EXECUTE: 2.5, S.STOPPING: None}
+    assert Counter._time_limits == {}, "a subclass's declaration stays its own"

@@ -14,14 +14,15 @@ import threading
 import pytest
 from support import ROOT
 
+PLANNING = ROOT / "tests" / "data" / "planning"
 DRIVER = ROOT / "tests" / "drivers" / "repac_with_test_skills.py"
 
 
 class Process:
     """A ``repac`` process whose stdout lines are collected as they come."""
 
-    def __init__(self, *command: str, cwd) -> None:
-        env = {**os.environ, "MUJOCO_GL": "egl", "PYTHONUNBUFFERED": "1"}
+    def __init__(self, *command: str, cwd, **more_env: str) -> None:
+        env = {**os.environ, "MUJOCO_GL": "egl", "PYTHONUNBUFFERED": "1", **more_env}
         self.popen = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                       cwd=cwd, env=env)
         self.lines: list[str] = []
@@ -109,3 +110,34 @@ def test_a_second_sigterm_aborts_too(tmp_path):
     returncode, out, err = process.finish()
     assert returncode == 143, (out, err)
     assert "ended ABORTED: task aborted (SIGTERM)" in err
+
+
+def test_ctrl_c_on_a_mission_stops_the_running_step_and_exits_130(tmp_path):
+    config = tmp_path / "repac.toml"
+    config.write_text(f"""
+[application]
+stage = 3
+[components.blackboard]
+path = "{tmp_path / 'board.sqlite'}"
+[components.knowledge_base]
+domain = "{PLANNING / 'domain.pddl'}"
+symbols = "{PLANNING / 'symbols.yaml'}"
+[components.planner]
+workdir = "{tmp_path / 'plans'}"
+backend = "pyperplan"
+""")
+    mission = tmp_path / "refill.yaml"
+    mission.write_text('name: refill\ngoal: "(forall (?s - slot) (slot-filled ?s))"\n')
+    no_lego = {"REPAC_DISABLE_PLUGINS": "skills_lego,skills_vision"}
+    seeded = subprocess.run([sys.executable, str(DRIVER), "seed", str(config)], cwd=tmp_path, capture_output=True,
+                            text=True, env={**os.environ, **no_lego}, timeout=300)
+    assert seeded.returncode == 0, seeded.stderr
+    process = Process(sys.executable, str(DRIVER), "mission", str(mission), "--config", str(config), cwd=tmp_path,
+                      **no_lego)
+    process.wait_for("status pick_brick: STARTING -> EXECUTE")
+    process.popen.send_signal(signal.SIGINT)
+    returncode, out, err = process.finish()
+    assert returncode == 130, (out, err)
+    assert "status pick_brick: EXECUTE -> STOPPING" in out and "status pick_brick: STOPPING -> STOPPED" in out
+    assert "repac mission: SIGINT: stopping the running task" in err
+    assert "mission 'refill': NOT achieved after 1 attempt(s)" in out and "; stopped" in out
