@@ -101,10 +101,12 @@ class TimeLimits:
         self.config = config or WatchdogConfig()
         self._base: Limits = {**DEFAULT_LIMITS, **self.config.defaults}
         self._cache: dict[tuple[type, str], Limits] = {}
-        #: Every state some skill has a limit for: entering another one needs no watching.
-        self.states: set[State] = {s for s, v in self._base.items() if v is not None}
+        #: Every state some skill has a limit for: entering another one needs no watching
+        #: (a tuple: ``in`` compares identities first, where a set would hash a str Enum in Python).
+        self.states: tuple[State, ...] = ()
+        self._add(self._base)
         for limits in self.config.skills.values():
-            self.states |= {s for s, v in limits.items() if v is not None}
+            self._add(limits)
         for name, cls in skills:  # the registered skills: so ``states`` is complete from the start
             self.of(cls, name)
 
@@ -116,8 +118,13 @@ class TimeLimits:
             declared = getattr(cls, "_time_limits", {})
             limits = {**self._base, **declared, **self.config.skills.get(name, {})}
             self._cache[key] = limits
-            self.states |= {s for s, v in limits.items() if v is not None}
+            self._add(limits)
         return limits
+
+    def _add(self, limits: Limits) -> None:
+        more = {s for s, v in limits.items() if v is not None} - set(self.states)
+        if more:
+            self.states = tuple(sorted({*self.states, *more}, key=str))
 
     def limit(self, skill: Any, state: State) -> float | None:
         """Seconds ``skill`` may stay in ``state``, or None."""

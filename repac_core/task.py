@@ -184,9 +184,10 @@ class Task:
 
     # -- status, from the controller ---------------------------------------------------
     def _set(self, status: TaskStatus) -> None:
-        with self._lock:
-            self.status = status
-            self._lock.notify_all()
+        if self.status is not status:
+            with self._lock:
+                self.status = status
+                self._lock.notify_all()
 
     def _claim(self) -> bool:
         """QUEUED -> RUNNING; False if the task was cancelled meanwhile."""
@@ -374,8 +375,7 @@ class TaskController:
 
     def _drive(self, task: Task, skill: Skill, commands: bool = True) -> State:
         """Step ``skill`` until it rests; ``commands``: apply the task's commands to it."""
-        with task._lock:
-            task._driving, task._steer = True, commands
+        task._driving, task._steer = True, commands  # no lock: the watchdog acts on True only
         try:
             return self._cycles(task, skill, commands)
         finally:
