@@ -18,6 +18,7 @@ from .app import Application
 from .config import load_config
 from .demos import add_demo_command, chosen_app, collect_demos
 from .errors import RepacError
+from .interrupts import Interrupted, StopOnSignals
 from .manager import SkillsManager
 from .plan import load_plan
 from .plan_cli import add_plan_command
@@ -83,6 +84,12 @@ class _StepPrinter:
 
 
 def _run(manager: SkillsManager, args: argparse.Namespace) -> int:
+    """``repac run``: Ctrl-C or SIGTERM stops the plan (a second Ctrl-C aborts it), exit 130 / 143."""
+    with StopOnSignals("repac run") as guard:
+        return guard.exit_code(_run_plan(manager, args))
+
+
+def _run_plan(manager: SkillsManager, args: argparse.Namespace) -> int:
     config = load_config(args.config) if args.config else None
     app = Application.from_file(None, manager=manager) if config is None else Application(config, manager=manager)
     try:
@@ -99,6 +106,12 @@ def _run(manager: SkillsManager, args: argparse.Namespace) -> int:
 
 
 def _mission(manager: SkillsManager, args: argparse.Namespace) -> int:
+    """``repac mission``: signals as for ``repac run``."""
+    with StopOnSignals("repac mission") as guard:
+        return guard.exit_code(_run_mission(manager, args))
+
+
+def _run_mission(manager: SkillsManager, args: argparse.Namespace) -> int:
     app = Application.from_file(args.config, manager=manager)
     try:
         planner = app.planner
@@ -297,26 +310,31 @@ def _version() -> str:
         return "unknown (not installed)"
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    words = tuple(sys.argv[1:] if argv is None else argv)[:2]
+def main(argv: Sequence[str] | None = None, manager: SkillsManager | None = None) -> int:
+    """The ``repac`` command; ``manager`` (already loaded) instead of the installed plugins."""
+    words = tuple(sys.argv[1:] if argv is None else argv)
     if words[:1] == ("--version",):  # answered before any plugin loads
         print(f"repac {_version()}")
         return 0
     try:
-        return _main(argv, words)
+        return _main(argv, words, manager)
     except BrokenPipeError:  # `repac ... | head` closed our stdout: not an error of ours
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())  # so that the interpreter's final flush stays quiet
         return 0
 
 
-def _main(argv: Sequence[str] | None, words: tuple[str, ...]) -> int:
-    manager = SkillsManager(installed=words not in _NO_PLUGINS)
-    manager.load()
-    parser = build_parser(manager, sys.argv[1:] if argv is None else argv)
+def _main(argv: Sequence[str] | None, words: tuple[str, ...], manager: SkillsManager | None) -> int:
+    if manager is None:
+        manager = SkillsManager(installed=words[:2] not in _NO_PLUGINS)
+        manager.load()
+    parser = build_parser(manager, words)
     args = parser.parse_args(argv)
     try:
         return args.handler(manager, args)
+    except Interrupted as error:  # a signal stopped the run before a task could start
+        print(f"repac: {error}", file=sys.stderr)
+        return error.exit_code
     except RepacError as error:
         print(f"repac: error: {error}", file=sys.stderr)
         return 2

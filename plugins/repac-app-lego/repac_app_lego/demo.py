@@ -154,12 +154,12 @@ def format_table(rows: Sequence[Placement]) -> str:
 class Viewing:
     """The meshcat mirror, updated from the cell's control cycles (live: paced to real time)."""
 
-    def __init__(self, cell: Any, live: bool, replay: bool) -> None:
+    def __init__(self, cell: Any, live: bool, replay: bool, pace: float | None = None) -> None:
         from repac_cell_mujoco.viewer import FrameClock, MeshcatMirror
 
         self.cell, self.live, self.replay = cell, live, replay
         self.mirror = MeshcatMirror(cell.model, cell.mjdata)
-        self.clock = FrameClock(VIEW_FPS, 1.0 if live else 0.0, cell.time)
+        self.clock = FrameClock(VIEW_FPS, (1.0 if live else 0.0) if pace is None else pace, cell.time)
         cell.on_cycle = self._cycle
 
     @property
@@ -174,7 +174,7 @@ class Viewing:
             self.mirror.record(VIEW_FPS)
         if self.live:
             self.mirror.update()
-            self.clock.keep_pace(now)
+        self.clock.keep_pace(now)
 
     def save(self, path: Path) -> list[str]:
         """Write the replay; returns any network URLs found in it (there should be none)."""
@@ -188,6 +188,21 @@ class Viewing:
         self.mirror.close()
 
 
+def pace(cell: Any, factor: float) -> None:
+    """Run ``cell`` at ``factor`` x real time from now on (no view): for watching, and for tests
+    that must land a command while the robot moves."""
+    from repac_cell_mujoco.viewer import FrameClock
+
+    clock = FrameClock(VIEW_FPS, factor, cell.time)
+
+    def cycle() -> None:
+        now = cell.time
+        if clock.due(now):
+            clock.keep_pace(now)
+
+    cell.on_cycle = cycle
+
+
 # -- the command ---------------------------------------------------------------------------------
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--stage", type=int, choices=STAGES, default=None,
@@ -199,6 +214,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--view", action="store_true",
                         help="stage 1: mirror the run live in meshcat (server on 127.0.0.1; paced to real time)")
     parser.add_argument("--replay", metavar="PATH.html", help="stage 1: save a self-contained HTML replay of the run")
+    parser.add_argument("--pace", type=float, metavar="FACTOR", default=None,
+                        help="stage 1: run at FACTOR x real time (default: as fast as the simulation runs, "
+                             "or real time with --view)")
     parser.add_argument("--state", metavar="PATH",
                         help="blackboard file (SQLite) of stage 2 to continue (or of stage 3 with --stage 3); "
                              "default: stage 2 starts a new ./repac-state.sqlite, stage 3 a new "
@@ -212,17 +230,33 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def handler(manager: Any, args: argparse.Namespace) -> int:
-    """``repac demo``: the chosen stage, or all three in a row; non-zero if any stage fails."""
+    """``repac demo``: the chosen stage, or all three in a row; non-zero if any stage fails.
+
+    Ctrl-C or SIGTERM stops the running plan through the state table (a second Ctrl-C
+    aborts it) and ends the demo with exit 130 / 143 (:class:`repac_core.interrupts.StopOnSignals`).
+    """
+    from repac_core.interrupts import StopOnSignals
+
+    with StopOnSignals("repac demo") as guard:
+        return guard.exit_code(_run_stages(manager, args, guard))
+
+
+def _run_stages(manager: Any, args: argparse.Namespace, guard: Any) -> int:
     stages = [args.stage] if args.stage else list(STAGES)
     if args.product and len(stages) > 1:
         print("repac demo: --product needs --stage 1 or --stage 2 (the products differ between stages)",
               file=sys.stderr)
         return 2
-    if (args.view or args.replay) and 1 not in stages:
-        print("repac demo: --view and --replay watch stage 1 only", file=sys.stderr)
+    if (args.view or args.replay or args.pace is not None) and 1 not in stages:
+        print("repac demo: --view, --replay and --pace watch stage 1 only", file=sys.stderr)
+        return 2
+    if args.pace is not None and not args.pace > 0:
+        print(f"repac demo: --pace must be a positive factor of real time, got {args.pace:g}", file=sys.stderr)
         return 2
     status: dict[int, int] = {}
     for number in stages:
+        if guard.signal is not None:
+            break
         if len(stages) > 1:
             print(f"\n=== stage {number} ===", flush=True)
         try:
@@ -271,9 +305,11 @@ def _stage1(manager: Any, args: argparse.Namespace) -> int:
     app = Application(manager=manager, robot=cell)
     viewing = None
     if args.view or args.replay:
-        viewing = Viewing(cell, live=args.view, replay=bool(args.replay))
+        viewing = Viewing(cell, live=args.view, replay=bool(args.replay), pace=args.pace)
         if args.view:
             print(f"meshcat: open {viewing.url} (bound to 127.0.0.1)", flush=True)
+    elif args.pace:
+        pace(cell, args.pace)
     wall = time.perf_counter()
     try:
         try:
