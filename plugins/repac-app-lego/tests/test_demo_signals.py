@@ -18,7 +18,8 @@ import pytest
 
 def _demo(tmp_path, signum: int) -> tuple[int, str, str]:
     env = {**os.environ, "MUJOCO_GL": "egl", "PYTHONUNBUFFERED": "1"}
-    popen = subprocess.Popen([sys.executable, "-m", "repac_core.cli", "demo", "--stage", "1", "--pace", "1"], cwd=tmp_path,
+    argv = [sys.executable, "-m", "repac_core.cli", "demo", "--stage", "1", "--pace", "1"]
+    popen = subprocess.Popen(argv, cwd=tmp_path,
                              env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     lines: list[str] = []
     first_brick = threading.Event()
