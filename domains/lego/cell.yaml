@@ -32,17 +32,22 @@ arm:
   d4: 0.380
   d6: 0.065
   joints:
-    # name, axis limits (deg, data sheet), max speed (deg/s, data sheet),
-    # acceleration (deg/s^2: ASSUMED, not in the data sheet: about 0.25 s to full
-    # speed on axes 1-3, 0.2 s on the wrist), armature (kg m^2: ASSUMED reflected
-    # rotor inertia, gear ratios ~100), position gain kp (N m/rad) and
-    # velocity gain kv (N m s/rad), tuned in the cell for ~10 Hz stiff tracking.
-    - {name: j1, range_deg: [-180, 180], speed_deg: 200, accel_deg: 800,  armature: 2.0, kp: 25000, kv: 800}
-    - {name: j2, range_deg: [-90, 110],  speed_deg: 200, accel_deg: 800,  armature: 2.0, kp: 25000, kv: 800}
-    - {name: j3, range_deg: [-230, 50],  speed_deg: 260, accel_deg: 1000, armature: 1.0, kp: 10000, kv: 300}
-    - {name: j4, range_deg: [-200, 200], speed_deg: 360, accel_deg: 1800, armature: 0.3, kp: 3000,  kv: 60}
-    - {name: j5, range_deg: [-115, 115], speed_deg: 360, accel_deg: 1800, armature: 0.3, kp: 3000,  kv: 60}
-    - {name: j6, range_deg: [-400, 400], speed_deg: 450, accel_deg: 2200, armature: 0.1, kp: 1000,  kv: 20}
+    # name, axis limits (deg, data sheet), max speed (deg/s, data sheet), acceleration
+    # (deg/s^2) and jerk (deg/s^3), armature (kg m^2: ASSUMED reflected rotor inertia,
+    # gear ratios ~100), position gain kp (N m/rad) and velocity gain kv (N m s/rad),
+    # tuned in the cell for ~10 Hz stiff tracking.
+    # Accelerations and jerks are ASSUMED: ABB publishes none for the IRB 140. They are
+    # sized from the data sheet's standard cycle (25 x 300 x 25 mm in 0.85 s, below):
+    # a 300 mm leg at 1 m/s needs about 10 m/s^2 at the TCP, i.e. about 1600 deg/s^2
+    # on axis 1 at 0.4 m radius, which is then about 0.13 s to full speed on axes 1-3
+    # and 0.1 s on the wrist; jerk reaches that acceleration in 40 ms (axes 1-3) and
+    # 25 ms (wrist), soft enough for the servos to track without overshoot.
+    - {name: j1, range_deg: [-180, 180], speed_deg: 200, accel_deg: 1600, jerk_deg: 40000,  armature: 2.0, kp: 25000, kv: 800}
+    - {name: j2, range_deg: [-90, 110],  speed_deg: 200, accel_deg: 1600, jerk_deg: 40000,  armature: 2.0, kp: 25000, kv: 800}
+    - {name: j3, range_deg: [-230, 50],  speed_deg: 260, accel_deg: 2000, jerk_deg: 50000,  armature: 1.0, kp: 10000, kv: 300}
+    - {name: j4, range_deg: [-200, 200], speed_deg: 360, accel_deg: 3600, jerk_deg: 144000, armature: 0.3, kp: 3000,  kv: 60}
+    - {name: j5, range_deg: [-115, 115], speed_deg: 360, accel_deg: 3600, jerk_deg: 144000, armature: 0.3, kp: 3000,  kv: 60}
+    - {name: j6, range_deg: [-400, 400], speed_deg: 450, accel_deg: 4400, jerk_deg: 176000, armature: 0.1, kp: 1000,  kv: 20}
   # Link masses (kg): ASSUMED split of the 98 kg robot (the base is fixed).
   link_masses: [25.0, 15.0, 12.0, 4.0, 2.0, 0.3]
   home_deg: [0, 0, 0, 0, 90, 0]   # tool pointing down over the work area
@@ -78,8 +83,14 @@ gripper:
   pad_friction_damping: 1.8  # b * timestep of the pad friction rows (see scene._pad_pairs)
   kp: 1500                 # N/m on the width
   finger_damping: 4.0      # N s/m per finger
-  close_speed: 0.025       # m/s per finger (CELL_FACTS: no failures in 400 trials)
-  open_speed: 0.05         # m/s per finger
+  # Finger speeds: the 2F-85 data sheet gives 20-150 mm/s (speed_range, per finger;
+  # grip() refuses others). The squeeze itself runs at close_speed (CELL_FACTS: 25 mm/s
+  # had no failures in 400 trials, 75 mm/s popped ~1 %); a close that names the object's
+  # width travels faster up to contact_margin per pad before it.
+  speed_range: [0.020, 0.150]
+  close_speed: 0.025       # m/s per finger: the squeeze, and closes that name no width
+  open_speed: 0.05         # m/s per finger: the default opening speed
+  contact_margin: 0.002    # m per pad: where a fast close slows down to close_speed
   force_range: [1.0, 100.0]  # N allowed for grip(); 2F-85 goes to 235 N
   default_force: 20.0
   contact_force_threshold: 0.5  # N per pad for "holding"

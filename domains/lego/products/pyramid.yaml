@@ -11,299 +11,199 @@ steps:
   description: start at home
 - id: b1_open
   skill: grip
-  parameters: {action: open, width: 0.048, force: 20.0}
-  description: 'brick 1/4 (yellow brick_2x4, tray_c_0): open for the centring squeeze'
-- id: b1_over_centre
+  parameters: {action: open, width: 0.032, force: 20.0, speed: 0.15}
+  description: 'brick 1/4 (yellow brick_2x4, tray_c_0): open to approach'
+- id: b1_over
   skill: move_to_pose
   parameters:
-    pose: [0.155, -0.425, 0.812, 0.0, 1.0, 0.0, 0.0]
+    pose: [0.155, -0.425, 0.812, 0.0, 0.707107, 0.707107, 0.0]
     velocity: 1.0
-  description: 'brick 1/4 (yellow brick_2x4, tray_c_0): above the expected pose, turned 90 deg'
-- id: b1_down_centre
-  skill: move_linear
-  parameters:
-    pose: [0.155, -0.425, 0.762, 0.0, 1.0, 0.0, 0.0]
-    velocity: 0.1
-  description: 'brick 1/4 (yellow brick_2x4, tray_c_0): down around the brick'
-- id: b1_centre
-  skill: grip
-  parameters: {action: close, width: 0.0, force: 20.0, expect_object: true}
-  description: 'brick 1/4 (yellow brick_2x4, tray_c_0): squeeze: centres it along the grasp jaws and removes yaw'
-- id: b1_let_go
-  skill: grip
-  parameters: {action: open, width: 0.048, force: 20.0}
-  description: 'brick 1/4 (yellow brick_2x4, tray_c_0): let go'
-- id: b1_up_centre
-  skill: move_linear
-  parameters:
-    pose: [0.155, -0.425, 0.774, 0.0, 1.0, 0.0, 0.0]
-    velocity: 0.2
-  description: 'brick 1/4 (yellow brick_2x4, tray_c_0): up, clear of the brick'
-- id: b1_turn
-  skill: move_to_pose
-  parameters:
-    pose: [0.155, -0.425, 0.774, 0.0, 0.707107, 0.707107, 0.0]
-    velocity: 1.0
-  description: 'brick 1/4 (yellow brick_2x4, tray_c_0): turn the jaws 90 deg'
+    zone: 0.02
+  description: 'brick 1/4 (yellow brick_2x4, tray_c_0): above the brick''s pose'
 - id: b1_down
   skill: move_linear
   parameters:
     pose: [0.155, -0.425, 0.762, 0.0, 0.707107, 0.707107, 0.0]
-    velocity: 0.1
+    velocity: 0.5
   description: 'brick 1/4 (yellow brick_2x4, tray_c_0): down to the grasp'
 - id: b1_grasp
   skill: grip
-  parameters: {action: close, width: 0.0, force: 20.0, expect_object: true}
-  description: 'brick 1/4 (yellow brick_2x4, tray_c_0): grasp: centres it across'
+  parameters: {action: close, width: 0.0, force: 20.0, expect_object: true, speed: 0.15, object_width: 0.0158}
+  description: 'brick 1/4 (yellow brick_2x4, tray_c_0): grasp: one aimed squeeze'
 - id: b1_lift
   skill: move_linear
   parameters:
     pose: [0.155, -0.425, 0.812, 0.0, 0.707107, 0.707107, 0.0]
-    velocity: 0.2
+    velocity: 1.0
+    zone: 0.02
   description: 'brick 1/4 (yellow brick_2x4, tray_c_0): lift'
 - id: b1_carry
   skill: move_to_pose
   parameters:
     pose: [0.548, -0.016, 0.8125, 0.0, 1.0, 0.0, 0.0]
-    velocity: 0.5
+    velocity: 1.0
+    zone: 0.02
   description: 'brick 1/4 (yellow brick_2x4, tray_c_0): carry above the target'
 - id: b1_lower
   skill: move_linear
   parameters:
     pose: [0.548, -0.016, 0.7625, 0.0, 1.0, 0.0, 0.0]
-    velocity: 0.1
+    velocity: 0.5
   description: 'brick 1/4 (yellow brick_2x4, tray_c_0): lower onto the target'
 - id: b1_release
   skill: grip
-  parameters: {action: open, width: 0.032, force: 20.0}
+  parameters: {action: open, width: 0.032, force: 20.0, speed: 0.15}
   description: 'brick 1/4 (yellow brick_2x4, tray_c_0): release'
 - id: b1_retreat
   skill: move_linear
   parameters:
     pose: [0.548, -0.016, 0.8125, 0.0, 1.0, 0.0, 0.0]
-    velocity: 0.2
+    velocity: 1.0
+    zone: 0.02
   description: 'brick 1/4 (yellow brick_2x4, tray_c_0): retreat'
-- id: b2_open
-  skill: grip
-  parameters: {action: open, width: 0.048, force: 20.0}
-  description: 'brick 2/4 (yellow brick_2x4, tray_c_1): open for the centring squeeze'
-- id: b2_over_centre
+- id: b2_over
   skill: move_to_pose
   parameters:
-    pose: [0.215, -0.425, 0.812, 0.0, 0.0, 1.0, 0.0]
+    pose: [0.215, -0.425, 0.812, 0.0, -0.707107, 0.707107, 0.0]
     velocity: 1.0
-  description: 'brick 2/4 (yellow brick_2x4, tray_c_1): above the expected pose, turned 90 deg'
-- id: b2_down_centre
-  skill: move_linear
-  parameters:
-    pose: [0.215, -0.425, 0.762, 0.0, 0.0, 1.0, 0.0]
-    velocity: 0.1
-  description: 'brick 2/4 (yellow brick_2x4, tray_c_1): down around the brick'
-- id: b2_centre
-  skill: grip
-  parameters: {action: close, width: 0.0, force: 20.0, expect_object: true}
-  description: 'brick 2/4 (yellow brick_2x4, tray_c_1): squeeze: centres it along the grasp jaws and removes yaw'
-- id: b2_let_go
-  skill: grip
-  parameters: {action: open, width: 0.048, force: 20.0}
-  description: 'brick 2/4 (yellow brick_2x4, tray_c_1): let go'
-- id: b2_up_centre
-  skill: move_linear
-  parameters:
-    pose: [0.215, -0.425, 0.774, 0.0, 0.0, 1.0, 0.0]
-    velocity: 0.2
-  description: 'brick 2/4 (yellow brick_2x4, tray_c_1): up, clear of the brick'
-- id: b2_turn
-  skill: move_to_pose
-  parameters:
-    pose: [0.215, -0.425, 0.774, 0.0, -0.707107, 0.707107, 0.0]
-    velocity: 1.0
-  description: 'brick 2/4 (yellow brick_2x4, tray_c_1): turn the jaws 90 deg'
+    zone: 0.02
+  description: 'brick 2/4 (yellow brick_2x4, tray_c_1): above the brick''s pose'
 - id: b2_down
   skill: move_linear
   parameters:
     pose: [0.215, -0.425, 0.762, 0.0, -0.707107, 0.707107, 0.0]
-    velocity: 0.1
+    velocity: 0.5
   description: 'brick 2/4 (yellow brick_2x4, tray_c_1): down to the grasp'
 - id: b2_grasp
   skill: grip
-  parameters: {action: close, width: 0.0, force: 20.0, expect_object: true}
-  description: 'brick 2/4 (yellow brick_2x4, tray_c_1): grasp: centres it across'
+  parameters: {action: close, width: 0.0, force: 20.0, expect_object: true, speed: 0.15, object_width: 0.0158}
+  description: 'brick 2/4 (yellow brick_2x4, tray_c_1): grasp: one aimed squeeze'
 - id: b2_lift
   skill: move_linear
   parameters:
     pose: [0.215, -0.425, 0.812, 0.0, -0.707107, 0.707107, 0.0]
-    velocity: 0.2
+    velocity: 1.0
+    zone: 0.02
   description: 'brick 2/4 (yellow brick_2x4, tray_c_1): lift'
 - id: b2_carry
   skill: move_to_pose
   parameters:
     pose: [0.548, 0.016, 0.8125, 0.0, 0.0, 1.0, 0.0]
-    velocity: 0.5
+    velocity: 1.0
+    zone: 0.02
   description: 'brick 2/4 (yellow brick_2x4, tray_c_1): carry above the target'
 - id: b2_lower
   skill: move_linear
   parameters:
     pose: [0.548, 0.016, 0.7625, 0.0, 0.0, 1.0, 0.0]
-    velocity: 0.1
+    velocity: 0.5
   description: 'brick 2/4 (yellow brick_2x4, tray_c_1): lower onto the target'
 - id: b2_release
   skill: grip
-  parameters: {action: open, width: 0.032, force: 20.0}
+  parameters: {action: open, width: 0.032, force: 20.0, speed: 0.15}
   description: 'brick 2/4 (yellow brick_2x4, tray_c_1): release'
 - id: b2_retreat
   skill: move_linear
   parameters:
     pose: [0.548, 0.016, 0.8125, 0.0, 0.0, 1.0, 0.0]
-    velocity: 0.2
+    velocity: 1.0
+    zone: 0.02
   description: 'brick 2/4 (yellow brick_2x4, tray_c_1): retreat'
-- id: b3_open
-  skill: grip
-  parameters: {action: open, width: 0.048, force: 20.0}
-  description: 'brick 3/4 (green brick_2x4, tray_c_2): open for the centring squeeze'
-- id: b3_over_centre
+- id: b3_over
   skill: move_to_pose
   parameters:
-    pose: [0.275, -0.425, 0.812, 0.0, 1.0, 0.0, 0.0]
+    pose: [0.275, -0.425, 0.812, 0.0, 0.707107, 0.707107, 0.0]
     velocity: 1.0
-  description: 'brick 3/4 (green brick_2x4, tray_c_2): above the expected pose, turned 90 deg'
-- id: b3_down_centre
-  skill: move_linear
-  parameters:
-    pose: [0.275, -0.425, 0.762, 0.0, 1.0, 0.0, 0.0]
-    velocity: 0.1
-  description: 'brick 3/4 (green brick_2x4, tray_c_2): down around the brick'
-- id: b3_centre
-  skill: grip
-  parameters: {action: close, width: 0.0, force: 20.0, expect_object: true}
-  description: 'brick 3/4 (green brick_2x4, tray_c_2): squeeze: centres it along the grasp jaws and removes yaw'
-- id: b3_let_go
-  skill: grip
-  parameters: {action: open, width: 0.048, force: 20.0}
-  description: 'brick 3/4 (green brick_2x4, tray_c_2): let go'
-- id: b3_up_centre
-  skill: move_linear
-  parameters:
-    pose: [0.275, -0.425, 0.774, 0.0, 1.0, 0.0, 0.0]
-    velocity: 0.2
-  description: 'brick 3/4 (green brick_2x4, tray_c_2): up, clear of the brick'
-- id: b3_turn
-  skill: move_to_pose
-  parameters:
-    pose: [0.275, -0.425, 0.774, 0.0, 0.707107, 0.707107, 0.0]
-    velocity: 1.0
-  description: 'brick 3/4 (green brick_2x4, tray_c_2): turn the jaws 90 deg'
+    zone: 0.02
+  description: 'brick 3/4 (green brick_2x4, tray_c_2): above the brick''s pose'
 - id: b3_down
   skill: move_linear
   parameters:
     pose: [0.275, -0.425, 0.762, 0.0, 0.707107, 0.707107, 0.0]
-    velocity: 0.1
+    velocity: 0.5
   description: 'brick 3/4 (green brick_2x4, tray_c_2): down to the grasp'
 - id: b3_grasp
   skill: grip
-  parameters: {action: close, width: 0.0, force: 20.0, expect_object: true}
-  description: 'brick 3/4 (green brick_2x4, tray_c_2): grasp: centres it across'
+  parameters: {action: close, width: 0.0, force: 20.0, expect_object: true, speed: 0.15, object_width: 0.0158}
+  description: 'brick 3/4 (green brick_2x4, tray_c_2): grasp: one aimed squeeze'
 - id: b3_lift
   skill: move_linear
   parameters:
     pose: [0.275, -0.425, 0.812, 0.0, 0.707107, 0.707107, 0.0]
-    velocity: 0.2
+    velocity: 1.0
+    zone: 0.02
   description: 'brick 3/4 (green brick_2x4, tray_c_2): lift'
 - id: b3_carry
   skill: move_to_pose
   parameters:
     pose: [0.548, 0.0, 0.8221, 0.0, 1.0, 0.0, 0.0]
-    velocity: 0.5
+    velocity: 1.0
+    zone: 0.02
   description: 'brick 3/4 (green brick_2x4, tray_c_2): carry above the target'
 - id: b3_lower
   skill: move_linear
   parameters:
     pose: [0.548, 0.0, 0.7721, 0.0, 1.0, 0.0, 0.0]
-    velocity: 0.1
+    velocity: 0.5
   description: 'brick 3/4 (green brick_2x4, tray_c_2): lower onto the target'
 - id: b3_release
   skill: grip
-  parameters: {action: open, width: 0.032, force: 20.0}
+  parameters: {action: open, width: 0.032, force: 20.0, speed: 0.15}
   description: 'brick 3/4 (green brick_2x4, tray_c_2): release'
 - id: b3_retreat
   skill: move_linear
   parameters:
     pose: [0.548, 0.0, 0.8221, 0.0, 1.0, 0.0, 0.0]
-    velocity: 0.2
+    velocity: 1.0
+    zone: 0.02
   description: 'brick 3/4 (green brick_2x4, tray_c_2): retreat'
-- id: b4_open
-  skill: grip
-  parameters: {action: open, width: 0.036, force: 20.0}
-  description: 'brick 4/4 (white brick_2x2, tray_c_3): open for the centring squeeze'
-- id: b4_over_centre
+- id: b4_over
   skill: move_to_pose
   parameters:
-    pose: [0.155, -0.375, 0.812, 0.0, 0.707107, -0.707107, 0.0]
+    pose: [0.155, -0.375, 0.812, 0.0, 1.0, 0.0, 0.0]
     velocity: 1.0
-  description: 'brick 4/4 (white brick_2x2, tray_c_3): above the expected pose, turned 90 deg'
-- id: b4_down_centre
-  skill: move_linear
-  parameters:
-    pose: [0.155, -0.375, 0.762, 0.0, 0.707107, -0.707107, 0.0]
-    velocity: 0.1
-  description: 'brick 4/4 (white brick_2x2, tray_c_3): down around the brick'
-- id: b4_centre
-  skill: grip
-  parameters: {action: close, width: 0.0, force: 20.0, expect_object: true}
-  description: 'brick 4/4 (white brick_2x2, tray_c_3): squeeze: centres it along the grasp jaws and removes yaw'
-- id: b4_let_go
-  skill: grip
-  parameters: {action: open, width: 0.036, force: 20.0}
-  description: 'brick 4/4 (white brick_2x2, tray_c_3): let go'
-- id: b4_up_centre
-  skill: move_linear
-  parameters:
-    pose: [0.155, -0.375, 0.774, 0.0, 0.707107, -0.707107, 0.0]
-    velocity: 0.2
-  description: 'brick 4/4 (white brick_2x2, tray_c_3): up, clear of the brick'
-- id: b4_turn
-  skill: move_to_pose
-  parameters:
-    pose: [0.155, -0.375, 0.774, 0.0, 1.0, 0.0, 0.0]
-    velocity: 1.0
-  description: 'brick 4/4 (white brick_2x2, tray_c_3): turn the jaws 90 deg'
+    zone: 0.02
+  description: 'brick 4/4 (white brick_2x2, tray_c_3): above the brick''s pose'
 - id: b4_down
   skill: move_linear
   parameters:
     pose: [0.155, -0.375, 0.762, 0.0, 1.0, 0.0, 0.0]
-    velocity: 0.1
+    velocity: 0.5
   description: 'brick 4/4 (white brick_2x2, tray_c_3): down to the grasp'
 - id: b4_grasp
   skill: grip
-  parameters: {action: close, width: 0.0, force: 20.0, expect_object: true}
-  description: 'brick 4/4 (white brick_2x2, tray_c_3): grasp: centres it across'
+  parameters: {action: close, width: 0.0, force: 20.0, expect_object: true, speed: 0.15, object_width: 0.0158}
+  description: 'brick 4/4 (white brick_2x2, tray_c_3): grasp: one aimed squeeze'
 - id: b4_lift
   skill: move_linear
   parameters:
     pose: [0.155, -0.375, 0.812, 0.0, 1.0, 0.0, 0.0]
-    velocity: 0.2
+    velocity: 1.0
+    zone: 0.02
   description: 'brick 4/4 (white brick_2x2, tray_c_3): lift'
 - id: b4_carry
   skill: move_to_pose
   parameters:
     pose: [0.548, 0.0, 0.8317, 0.0, 1.0, 0.0, 0.0]
-    velocity: 0.5
+    velocity: 1.0
+    zone: 0.02
   description: 'brick 4/4 (white brick_2x2, tray_c_3): carry above the target'
 - id: b4_lower
   skill: move_linear
   parameters:
     pose: [0.548, 0.0, 0.7817, 0.0, 1.0, 0.0, 0.0]
-    velocity: 0.1
+    velocity: 0.5
   description: 'brick 4/4 (white brick_2x2, tray_c_3): lower onto the target'
 - id: b4_release
   skill: grip
-  parameters: {action: open, width: 0.032, force: 20.0}
+  parameters: {action: open, width: 0.032, force: 20.0, speed: 0.15}
   description: 'brick 4/4 (white brick_2x2, tray_c_3): release'
 - id: b4_retreat
   skill: move_linear
   parameters:
     pose: [0.548, 0.0, 0.8317, 0.0, 1.0, 0.0, 0.0]
-    velocity: 0.2
+    velocity: 1.0
+    zone: 0.02
   description: 'brick 4/4 (white brick_2x2, tray_c_3): retreat'
 - id: home_end
   skill: move_joints

@@ -31,8 +31,8 @@ from .camera import Cameras
 from .data import CellData, load_cell_data
 from .errors import RobotError
 from .kinematics import Kinematics, as_slice
-from .motion import ArmMotion, GripMotion, _CellMotion
-from .planner import Planner
+from .motion import ArmMotion, GripMotion, Tail, _CellMotion
+from .planner import Blend, Planner
 from .plugin import CAPABILITIES
 from .poses import Pose, make_pose, split
 
@@ -58,9 +58,11 @@ class MujocoCell:
         self._setup_limits(config)
         self.kinematics = Kinematics(self.model, self.info.joint_names, scene.TCP_SITE)
         self.planner = Planner(self.kinematics, self.info, self.speed_limits, self.accel_limits,
-                               self._shoulder_and_reach())
+                               self._shoulder_and_reach(), self.jerk_limits)
         self.cameras = Cameras(self.model, self.data.cell["camera"])
         self._active: _CellMotion | None = None
+        #: The rest of a blended motion that handed over in its zone, for the next motion.
+        self._tail: Tail | None = None
         #: Called after every control cycle when set (a viewer's update); None costs nothing.
         self.on_cycle: Callable[[], None] | None = None
         self.reset()
@@ -102,11 +104,14 @@ class MujocoCell:
         self.control_period = self.timestep * self.substeps
         self.speed_limits = np.array([j.speed for j in joints])
         self.accel_limits = np.array([j.accel for j in joints])
+        self.jerk_limits = np.radians([float(j["jerk_deg"]) for j in arm["joints"]])
         self.settle_tolerance = float(arm["settle_tolerance"])
         self.settle_speed = float(arm["settle_speed"])
         self.settle_timeout = float(arm["settle_timeout"])
         self.gripper_close_speed = float(grip["close_speed"])
         self.gripper_open_speed = float(grip["open_speed"])
+        self.gripper_speed_range = tuple(float(v) for v in grip["speed_range"])
+        self.gripper_contact_margin = float(grip["contact_margin"])
         self.gripper_kp = float(grip["kp"])
         self.gripper_stroke = float(grip["stroke"])
         self.force_range = tuple(grip["force_range"])
@@ -136,6 +141,7 @@ class MujocoCell:
         self._command_gripper(width)
         self._set_grip_force(float(self.data.cell["gripper"]["default_force"]))
         self._active = None
+        self._tail = None
         mujoco.mj_forward(self.model, self.mjdata)
 
     # -- Robot protocol: state --------------------------------------------------
@@ -175,30 +181,72 @@ class MujocoCell:
         return self.model.body(body).name
 
     # -- Robot protocol: motions ------------------------------------------------
-    def move_joints(self, target: Sequence[float], velocity: float) -> ArmMotion:
-        """Joint-space straight line to ``target`` at ``velocity`` x the speed limits."""
-        return ArmMotion(self, *self.planner.joint_line(self._q_ref, target, velocity))
+    def move_joints(self, target: Sequence[float], velocity: float, zone: float = 0.0,
+                    acceleration: float = 1.0) -> ArmMotion:
+        """Joint-space straight line to ``target`` at ``velocity`` x the speed limits.
 
-    def move_to_pose(self, pose: Pose, velocity: float) -> ArmMotion:
+        ``zone`` (m, default 0: stop on the target) lets the motion blend into the next
+        arm motion within that radius of its target (see :class:`ArmMotion`);
+        ``acceleration`` is the fraction (0, 1] of the declared joint accelerations and jerks.
+        """
+        return self._arm_motion(self.planner.joint_line(self._plan_start(), target, velocity,
+                                                        self._blend(zone, acceleration)))
+
+    def move_to_pose(self, pose: Pose, velocity: float, zone: float = 0.0,
+                     acceleration: float = 1.0) -> ArmMotion:
         """Joint-interpolated motion to ``pose``; the TCP never exceeds ``velocity`` m/s."""
-        return ArmMotion(self, *self.planner.to_pose(self._q_ref, pose, velocity))
+        return self._arm_motion(self.planner.to_pose(self._plan_start(), pose, velocity,
+                                                     self._blend(zone, acceleration)))
 
-    def move_linear(self, pose: Pose, velocity: float) -> ArmMotion:
+    def move_linear(self, pose: Pose, velocity: float, zone: float = 0.0,
+                    acceleration: float = 1.0) -> ArmMotion:
         """Straight TCP line (position linear, orientation slerp) at ``velocity`` m/s.
 
         A line through the wrist singularity (axis 5 at zero) is allowed but slowed
         down, so that axes 4 and 6 stay within their acceleration limits.
         """
-        return ArmMotion(self, *self.planner.linear(self._q_ref, pose, velocity))
+        return self._arm_motion(self.planner.linear(self._plan_start(), pose, velocity,
+                                                    self._blend(zone, acceleration)))
 
-    def grip(self, width: float, force: float) -> GripMotion:
-        """Fingers towards ``width`` (m, 0 to the stroke), squeezing with at most ``force`` N."""
+    def grip(self, width: float, force: float, speed: float | None = None,
+             contact_width: float | None = None) -> GripMotion:
+        """Fingers towards ``width`` (m, 0 to the stroke), squeezing with at most ``force`` N.
+
+        ``speed`` (m/s per finger, within the 2F-85's range, default the cell's
+        ``close_speed`` / ``open_speed``) is the travel speed; closing with a
+        ``contact_width`` (m, the object expected between the pads) the fingers travel
+        at ``speed`` to ``contact_margin`` from it and squeeze at ``close_speed``.
+        """
         if not (isinstance(width, (int, float)) and 0.0 <= width <= self.gripper_stroke):
             raise RobotError(f"gripper width must be within [0, {self.gripper_stroke}] m, got {width!r}")
         lo, hi = self.force_range
         if not (isinstance(force, (int, float)) and lo <= force <= hi):
             raise RobotError(f"grip force must be within [{lo}, {hi}] N, got {force!r}")
-        return GripMotion(self, float(width), float(force))
+        slow, fast = self.gripper_speed_range
+        if speed is not None and not (isinstance(speed, (int, float)) and slow <= speed <= fast):
+            raise RobotError(f"finger speed must be within [{slow}, {fast}] m/s (2F-85 data sheet), got {speed!r}")
+        if contact_width is not None and not (isinstance(contact_width, (int, float))
+                                              and 0.0 <= contact_width <= self.gripper_stroke):
+            raise RobotError(f"contact width must be within [0, {self.gripper_stroke}] m, got {contact_width!r}")
+        return GripMotion(self, float(width), float(force), None if speed is None else float(speed),
+                          None if contact_width is None else float(contact_width))
+
+    def _blend(self, zone: float, acceleration: float) -> Blend:
+        previous = self._tail.zone if self._tail is not None else 0.0
+        return Blend(zone, previous, acceleration)
+
+    def _plan_start(self) -> np.ndarray:
+        """Where the next arm motion starts: the target of a blended motion whose tail is pending
+        (the two superpose), else the current setpoint."""
+        return self._tail.target if self._tail is not None else self._q_ref
+
+    def _arm_motion(self, plan: tuple[Any, ...]) -> ArmMotion:
+        path, limits, blend_s, zone = plan
+        return ArmMotion(self, path, limits, blend_s, zone)
+
+    def _take_tail(self) -> Tail | None:
+        tail, self._tail = self._tail, None
+        return tail
 
     def capture(self, camera: str) -> CameraFrame:
         """Render an RGB-D frame of the named camera (off-screen, ``MUJOCO_GL=egl``)."""
@@ -220,6 +268,7 @@ class MujocoCell:
         """
         if self._active is not None:
             self._active._interrupt()
+        self._tail = None  # a blended motion's rest: the servos stop the arm where it handed over
         for _ in range(max(0, round(seconds / self.control_period))):
             self._command_arm(None, None)
             self._cycle()

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -16,7 +17,7 @@ from repac_core.robot import RobotInfo
 from .errors import RobotError
 from .kinematics import IKResult, Kinematics
 from .poses import Pose, angle_between, norm, rotation_error, slerp, split
-from .trajectory import JointPath, SampledPath, scaling_limits
+from .trajectory import JointPath, Limits, Profile, ProfileError, SampledPath, scaling_limits
 
 # Straight-line motions: knots solved by IK every 50 mm / 15 deg at first, joined by a
 # cubic Hermite spline whose tangents are the line's own joint rates (from the Jacobian),
@@ -35,8 +36,9 @@ _LINE_ANGLE_TOLERANCE = 1e-4  # rad, at segment midpoints
 _RATE_SAMPLES = np.linspace(0.0, 1.0, 33)  # s at which a joint-space line's TCP speed is sampled
 _MAX_KNOT_JUMP = 0.4  # rad between neighbouring knots: more means a singularity or flip
 
-Plan = tuple[JointPath | SampledPath, float, float]
-"""A path q(s) and the largest ds/dt and d2s/dt2 it may be run at."""
+Plan = tuple[JointPath | SampledPath, Limits, float, float]
+"""A path q(s), the limits of its time scaling, the s at which its blend zone begins (1 without
+a zone) and the zone (m)."""
 
 
 def _rounded(position: np.ndarray) -> tuple[float, ...]:
@@ -58,35 +60,55 @@ class _Line:
         return self.p0 + t * (self.p1 - self.p0), slerp(self.r0, self.r1, t) if self.turns else self.r0
 
 
+@dataclass(frozen=True)
+class Blend:
+    """How a move joins its neighbours: its own blend radius (``zone``, m of TCP path; 0 stops
+    on the target), the radius of the move before it whose tail it takes over, and the
+    fraction of the declared joint accelerations (and jerks) it may use."""
+
+    zone: float = 0.0
+    previous_zone: float = 0.0
+    acceleration: float = 1.0
+
+
 class Planner:
     """Plans the arm's three kinds of motion from a start joint vector."""
 
     def __init__(self, kinematics: Kinematics, info: RobotInfo, speed_limits: np.ndarray,
-                 accel_limits: np.ndarray, shoulder_and_reach: tuple[np.ndarray, float]) -> None:
+                 accel_limits: np.ndarray, shoulder_and_reach: tuple[np.ndarray, float],
+                 jerk_limits: np.ndarray | None = None) -> None:
         self.kinematics = kinematics
         self.info = info
         self.speed_limits, self.accel_limits = speed_limits, accel_limits
+        self.jerk_limits = accel_limits / 0.05 if jerk_limits is None else jerk_limits
         self.shoulder, self.reach = shoulder_and_reach
 
-    def joint_line(self, q0: np.ndarray, target: Sequence[float], fraction: float) -> Plan:
+    def joint_line(self, q0: np.ndarray, target: Sequence[float], fraction: float,
+                   blend: Blend | None = None) -> Plan:
         """Straight line in joint space at ``fraction`` of every joint's speed limit."""
         q1 = self.check_joints(target)
         if not (isinstance(fraction, (int, float)) and 0.0 < fraction <= 1.0):
             raise RobotError(f"joint velocity must be a fraction in (0, 1] of the limits, got {fraction!r}")
         path = JointPath(q0.copy(), q1)
-        return (path, *scaling_limits(path, self.speed_limits * fraction, self.accel_limits))
+        blend = blend or Blend()
+        limits = self._limits(path, self.speed_limits * fraction, blend.acceleration)
+        return self._finish(path, limits, blend, *self._tcp_lengths(path))
 
-    def to_pose(self, q0: np.ndarray, pose: Pose, speed: float) -> Plan:
+    def to_pose(self, q0: np.ndarray, pose: Pose, speed: float, blend: Blend | None = None) -> Plan:
         """Joint-space line to the IK solution of ``pose``, TCP speed at most ``speed``."""
         self.check_tcp_speed(speed)
+        blend = blend or Blend()
         path = JointPath(q0.copy(), self.solve(pose, q0))
-        cap = speed / max(self._tcp_path_length_rate(path), 1e-9)
-        return (path, *scaling_limits(path, self.speed_limits, self.accel_limits, cap))
+        samples, lengths = self._tcp_lengths(path)
+        rate = max(float(np.max(np.diff(lengths))) * 32 * 1.05, 1e-9) if len(lengths) > 1 else 1e-9
+        limits = self._limits(path, self.speed_limits, blend.acceleration, speed / rate)
+        return self._finish(path, limits, blend, samples, lengths)
 
-    def linear(self, q0: np.ndarray, pose: Pose, speed: float) -> Plan:
+    def linear(self, q0: np.ndarray, pose: Pose, speed: float, blend: Blend | None = None) -> Plan:
         """Straight TCP line (position linear, orientation slerp), within 5 um of the line
         away from singularities (see the module's notes on straight lines)."""
         self.check_tcp_speed(speed)
+        blend = blend or Blend()
         position, quat = self.check_pose(pose)
         p0, r0 = self.kinematics.fk(q0)
         length, angle = norm(position - p0), angle_between(r0, quat)
@@ -94,7 +116,35 @@ class Planner:
         finest = max(2, math.ceil(length / _FINEST_STEP), math.ceil(angle / _FINEST_ANGLE_STEP))
         path = self._line_path(q0, _Line(p0, r0, position, quat), segments, finest)
         cap = speed / length if length > 1e-9 else math.inf
-        return (path, *scaling_limits(path, self.speed_limits, self.accel_limits, cap))
+        limits = self._limits(path, self.speed_limits, blend.acceleration, cap)
+        return self._finish(path, limits, blend, np.array([0.0, 1.0]), np.array([0.0, length]))
+
+    def _limits(self, path: JointPath | SampledPath, speed: np.ndarray, acceleration: float,
+                cap: float = math.inf) -> Limits:
+        if not (isinstance(acceleration, (int, float)) and 0.0 < acceleration <= 1.0):
+            raise RobotError(f"acceleration must be a fraction in (0, 1] of the declared joint accelerations, "
+                             f"got {acceleration!r}")
+        return scaling_limits(path, speed, self.accel_limits * acceleration, self.jerk_limits * acceleration, cap)
+
+    def _finish(self, path: JointPath | SampledPath, limits: Limits, blend: Blend,
+                samples: np.ndarray, lengths: np.ndarray) -> Plan:
+        """Checks the blend zones against this move's TCP path length and the profile against ruckig;
+        returns the plan with the s at which this move's zone begins."""
+        length = float(lengths[-1])
+        for zone, whose in ((blend.zone, "blend radius"), (blend.previous_zone, "blend radius of the move before")):
+            if not (isinstance(zone, (int, float)) and math.isfinite(zone) and zone >= 0.0):
+                raise RobotError(f"{whose} must be a distance >= 0 m, got {zone!r}")
+            if zone > 0.0 and zone > 0.5 * length + 1e-9:
+                raise RobotError(f"{whose} {zone:.4g} m is more than half of this move "
+                                 f"({length * 1e3:.1f} mm of TCP path): at most {0.5 * length:.4g} m")
+        try:
+            Profile.to_end(0.0, 0.0, 0.0, limits)
+        except ProfileError as e:
+            raise RobotError(f"no time scaling for this move: {e}") from e
+        blend_s = 1.0
+        if blend.zone > 0.0:
+            blend_s = float(np.interp(length - blend.zone, lengths, samples))
+        return path, limits, blend_s, float(blend.zone)
 
     def _line_path(self, q0: np.ndarray, line: _Line, segments: int, finest: int) -> SampledPath:
         """The spline of ``line``, with as few segments from ``segments`` up to ``finest`` as do."""
@@ -222,10 +272,10 @@ class Planner:
         place = f" {where}" if where else ""
         return f"pose {_rounded(position)} unreachable{place}: {why}"
 
-    def _tcp_path_length_rate(self, path: JointPath) -> float:
-        """Largest |dp/ds| of the TCP along a joint-space line (sampled)."""
+    def _tcp_lengths(self, path: JointPath) -> tuple[np.ndarray, np.ndarray]:
+        """s samples along a joint-space line and the TCP path length up to each (chords)."""
         qs = path.eval_many(_RATE_SAMPLES)[0]
         points = self.kinematics.positions(qs)
         chords = points[1:] - points[:-1]
         steps = np.sqrt((chords * chords).sum(axis=1))
-        return float(np.max(steps) * 32 * 1.05)
+        return _RATE_SAMPLES, np.concatenate([[0.0], np.cumsum(steps)])

@@ -1,4 +1,4 @@
-"""Joint paths q(s), s in [0, 1], and time scalings s(t) within speed/acceleration limits.
+"""Joint paths q(s), s in [0, 1], and jerk-limited time scalings s(t) within the joints' limits.
 
 Every arm motion is a geometric path plus a scalar time scaling. Braking
 (decelerate) and resuming only change the time scaling, so the arm never leaves
@@ -9,9 +9,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cached_property
+from typing import Any
 
 import numpy as np
+from ruckig import ControlInterface, InputParameter, Result, Ruckig, Trajectory
 
 
 class JointPath:
@@ -101,108 +102,131 @@ class SampledPath:
         return self._bounds
 
 
+
+class ProfileError(ValueError):
+    """Ruckig could not compute a time scaling for the given state and limits."""
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Largest ds/dt, d2s/dt2 and d3s/dt3 a path may be run at."""
+
+    velocity: float
+    acceleration: float
+    jerk: float
+
+
 def scaling_limits(
     path: JointPath | SampledPath,
     speed: np.ndarray,
     accel: np.ndarray,
+    jerk: np.ndarray,
     sdot_cap: float = math.inf,
-) -> tuple[float, float]:
-    """Largest ds/dt and d2s/dt2 that keep every joint within ``speed`` and ``accel``.
+) -> Limits:
+    """Largest ds/dt, d2s/dt2 and d3s/dt3 that keep every joint within ``speed``, ``accel``, ``jerk``.
 
     Joint acceleration is q' s'' + q'' s'^2; when the path is curved (q'' != 0)
-    half of each joint's budget goes to each term.
+    half of each joint's budget goes to each term. Joint jerk is bounded the same
+    way by its first term, q' s''' (with half the budget on a curved path): the
+    other terms (3 q'' s' s'', q''' s'^3) are small on the cell's gently curved
+    lines, and the servos never see a jerk step either way.
     """
     # Six joints: plain float arithmetic (the same divisions and roots) beats numpy's overhead.
     d1, d2 = (b.tolist() for b in path.bounds())
-    speed, accel = speed.tolist(), accel.tolist()
+    speed, accel, jerk = speed.tolist(), accel.tolist(), jerk.tolist()
     curved = any(v > 1e-12 for v in d2)
     share = 0.5 if curved else 1.0
     sdot = min((v / d for v, d in zip(speed, d1, strict=True) if d > 1e-12), default=math.inf)
     sddot = min((share * a / d for a, d in zip(accel, d1, strict=True) if d > 1e-12), default=math.inf)
+    sdddot = min((share * j / d for j, d in zip(jerk, d1, strict=True) if d > 1e-12), default=math.inf)
     if curved:
         sdot = min(sdot, min((math.sqrt(share * a / d) for a, d in zip(accel, d2, strict=True) if d > 1e-12),
                              default=math.inf))
     sdot = min(sdot, sdot_cap)
     if not math.isfinite(sdot):  # zero-length path
-        sdot = sddot = 1.0
-    return sdot, min(sddot, 1e6)
+        sdot = sddot = sdddot = 1.0
+    return Limits(sdot, min(sddot, 1e6), min(sdddot, 1e8))
 
 
-@dataclass(frozen=True)
-class Trapezoid:
-    """From ``s0`` at rest to s = 1 at rest: accelerate, cruise, brake."""
-
-    s0: float
-    vmax: float
-    amax: float
-
-    @cached_property
-    def _shape(self) -> tuple[float, float, float]:
-        d = max(0.0, 1.0 - self.s0)
-        t_acc = self.vmax / self.amax
-        if self.amax * t_acc * t_acc > d:  # never reaches vmax: triangle
-            t_acc = math.sqrt(d / self.amax)
-        vpeak = self.amax * t_acc
-        t_flat = (d - self.amax * t_acc * t_acc) / vpeak if vpeak > 0 else 0.0
-        return t_acc, max(0.0, t_flat), vpeak
-
-    @cached_property
-    def duration(self) -> float:
-        t_acc, t_flat, _ = self._shape
-        return 2 * t_acc + t_flat
-
-    def at(self, t: float) -> tuple[float, float]:
-        """s and ds/dt at time ``t`` after the start."""
-        t_acc, t_flat, vpeak = self._shape
-        a = self.amax
-        if t <= 0.0:
-            return self.s0, 0.0
-        if t < t_acc:
-            return self.s0 + 0.5 * a * t * t, a * t
-        s_acc = 0.5 * a * t_acc * t_acc
-        if t < t_acc + t_flat:
-            return self.s0 + s_acc + vpeak * (t - t_acc), vpeak
-        tb = t - t_acc - t_flat
-        if tb < t_acc:
-            return self.s0 + s_acc + vpeak * t_flat + vpeak * tb - 0.5 * a * tb * tb, vpeak - a * tb
-        return 1.0, 0.0
-
-    def at_many(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`at` for ascending times ``t``: the same branches and arithmetic, phase by phase."""
-        t_acc, t_flat, vpeak = self._shape
-        a, s0 = self.amax, self.s0
-        s_acc = 0.5 * a * t_acc * t_acc
-        tb = t - t_acc - t_flat
-        # Ascending t: each branch of ``at`` covers one contiguous run of the times.
-        rest = int(t.searchsorted(0.0, "right"))
-        accel = max(rest, int(t.searchsorted(t_acc)))
-        cruise = max(accel, int(t.searchsorted(t_acc + t_flat)))
-        brake = max(cruise, int(tb.searchsorted(t_acc)))
-        s, sdot = np.empty_like(t), np.empty_like(t)
-        s[:rest], sdot[:rest] = s0, 0.0
-        x = t[rest:accel]
-        s[rest:accel], sdot[rest:accel] = s0 + 0.5 * a * x * x, a * x
-        x = t[accel:cruise]
-        s[accel:cruise], sdot[accel:cruise] = s0 + s_acc + vpeak * (x - t_acc), vpeak
-        x = tb[cruise:brake]
-        s[cruise:brake] = s0 + s_acc + vpeak * t_flat + vpeak * x - 0.5 * a * x * x
-        sdot[cruise:brake] = vpeak - a * x
-        s[brake:], sdot[brake:] = 1.0, 0.0
-        return s, sdot
+_OTG = Ruckig(1)  # offline: whole trajectories, no control cycle of its own
 
 
-@dataclass(frozen=True)
-class Brake:
-    """From ``s0`` moving at ``v0`` to rest with deceleration ``amax``."""
+class Profile:
+    """A jerk-limited, time-optimal time scaling s(t) computed by ruckig.
 
-    s0: float
-    v0: float
-    amax: float
+    :meth:`to_end` runs from any state (s, ds/dt, d2s/dt2) to s = 1 at rest;
+    :meth:`brake` from any state to rest as soon as the limits allow (ruckig's
+    velocity interface). Ruckig returns the profile as phases of constant jerk;
+    they are evaluated here with numpy for many times at once (one ruckig
+    ``at_time`` call from Python costs more than a whole tabulation).
+    """
 
-    @property
-    def duration(self) -> float:
-        return self.v0 / self.amax
+    def __init__(self, start: np.ndarray, p: np.ndarray, v: np.ndarray, a: np.ndarray, j: np.ndarray,
+                 end: float | None) -> None:
+        self._start, self._p, self._v, self._a, self._j = start, p, v, a, j
+        self.duration = float(start[-1])
+        self._end = end  # exact final s (to_end: 1.0); None: wherever the brake ends
 
-    def at(self, t: float) -> tuple[float, float]:
-        t = min(max(t, 0.0), self.duration)
-        return min(1.0, self.s0 + self.v0 * t - 0.5 * self.amax * t * t), self.v0 - self.amax * t
+    @classmethod
+    def to_end(cls, s0: float, v0: float, a0: float, limits: Limits) -> Profile:
+        return cls._calculate(s0, v0, a0, limits, ControlInterface.Position)
+
+    @classmethod
+    def brake(cls, s0: float, v0: float, a0: float, limits: Limits) -> Profile:
+        return cls._calculate(s0, v0, a0, limits, ControlInterface.Velocity)
+
+    @classmethod
+    def _calculate(cls, s0: float, v0: float, a0: float, limits: Limits, interface: ControlInterface) -> Profile:
+        inp = InputParameter(1)
+        inp.control_interface = interface
+        inp.current_position, inp.current_velocity, inp.current_acceleration = [s0], [v0], [a0]
+        inp.target_position, inp.target_velocity, inp.target_acceleration = [1.0], [0.0], [0.0]
+        inp.max_velocity = [limits.velocity]
+        inp.max_acceleration = [limits.acceleration]
+        inp.max_jerk = [limits.jerk]
+        trajectory = Trajectory(1)
+        try:
+            result = _OTG.calculate(inp, trajectory)
+        except RuntimeError as e:  # ruckig raises on invalid input
+            raise ProfileError(f"ruckig: {e}") from e
+        if result not in (Result.Working, Result.Finished):
+            raise ProfileError(f"ruckig could not compute the profile ({result.name}) from s = {s0:.4f}, "
+                               f"ds/dt = {v0:.4g}, d2s/dt2 = {a0:.4g} within ds/dt <= {limits.velocity:.4g}, "
+                               f"d2s/dt2 <= {limits.acceleration:.4g}, d3s/dt3 <= {limits.jerk:.4g}")
+        return cls._from_phases(trajectory.profiles[0][0], interface is ControlInterface.Position)
+
+    @classmethod
+    def _from_phases(cls, profile: Any, to_end: bool) -> Profile:
+        durations, p, v, a, j = [], [], [], [], []
+        brake = profile.brake
+        if brake.duration > 0.0:  # the state was beyond a limit: ruckig brakes to within it first
+            for k in range(2):
+                if brake.t[k] > 0.0:
+                    durations.append(brake.t[k])
+                    p.append(brake.p[k]), v.append(brake.v[k]), a.append(brake.a[k]), j.append(brake.j[k])
+        for k in range(7):
+            durations.append(profile.t[k])
+            p.append(profile.p[k]), v.append(profile.v[k]), a.append(profile.a[k]), j.append(profile.j[k])
+        start = np.concatenate([[0.0], np.cumsum(durations)])
+        end = 1.0 if to_end else float(profile.p[7])
+        return cls(start, np.array(p), np.array(v), np.array(a), np.array(j), end)
+
+    def at_many(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """s, ds/dt and d2s/dt2 at the times ``t`` (before 0: the start; after the end: the end, at rest)."""
+        start = self._start
+        k = np.clip(start.searchsorted(t, "right") - 1, 0, len(self._p) - 1)
+        dt = np.clip(t - start[k], 0.0, start[k + 1] - start[k])
+        p, v, a, j = self._p[k], self._v[k], self._a[k], self._j[k]
+        s = p + dt * (v + dt * (0.5 * a + dt * (j / 6.0)))
+        sdot = v + dt * (a + dt * (0.5 * j))
+        sddot = a + dt * j
+        over = t >= self.duration
+        if self._end is not None:
+            s = np.minimum(s, self._end)
+            s[over] = self._end
+        sdot[over], sddot[over] = 0.0, 0.0
+        return s, sdot, sddot
+
+    def at(self, t: float) -> tuple[float, float, float]:
+        s, sdot, sddot = self.at_many(np.array([t], dtype=float))
+        return float(s[0]), float(sdot[0]), float(sddot[0])

@@ -3,9 +3,20 @@
 Each plans its motion at STARTING (so a bad target fails before the arm moves),
 and the :class:`~repac_core.PrimitiveSkill` base steps it in EXECUTE, brakes it
 while HOLDING or STOPPING and continues it after unhold.
+
+Blending: the arm motions take a ``zone`` (blend radius, m, default 0: stop on the
+target). With a zone the skill completes as soon as the arm is inside the zone of
+its target, still moving, and the next arm motion (of the next plan step or the
+next child of a composite skill) takes over without a stop, rounding the corner
+within about the zone, as industrial controllers' fly-by points do. A move that
+must stop (before a grip, a place, the end of a plan) keeps zone 0; a grip started
+after a blended move lets the arm finish and settle first. A zone larger than half
+of this move or of the next is refused when that move is planned, naming the step.
 """
 
 from __future__ import annotations
+
+from typing import Any
 
 from repac_core import Param, PrimitiveSkill, RobotError, SkillDescription
 from repac_core.robot import Motion
@@ -14,6 +25,12 @@ _POSE = Param("pose", "pose", unit="m, quaternion (w, x, y, z)", default=None,
               description="target pose of the TCP in the world frame")
 _TCP_SPEED = Param("velocity", "float", unit="m/s", default=0.25, description="TCP speed")
 _REACHED = Param("pose", "pose", unit="m, quaternion (w, x, y, z)", description="TCP pose reached")
+_ZONE = Param("zone", "float", unit="m", default=0.0,
+              description="blend radius: 0 stops on the target; more lets the next arm motion take over "
+                          "without a stop within this distance of the target (at most half of this move "
+                          "and of the next)")
+_ACCELERATION = Param("acceleration", "float", unit="fraction of the limits", default=1.0,
+                      description="fraction (0, 1] of the arm's declared joint accelerations and jerks")
 
 
 class _Move(PrimitiveSkill):
@@ -30,18 +47,53 @@ class _Move(PrimitiveSkill):
         return True
 
 
+def _blending(skill: PrimitiveSkill) -> dict[str, float]:
+    """The ``zone`` and ``acceleration`` keywords for the robot's motion call, checked.
+
+    Passed only when they differ from the defaults, so robots without blending still
+    run every plan that does not ask for it.
+    """
+    zone, acceleration = skill.parameters["zone"], skill.parameters["acceleration"]
+    if not (isinstance(zone, (int, float)) and zone >= 0.0):
+        raise RobotError(f"{skill.name}: zone {zone!r} must be a distance >= 0 m")
+    if not (isinstance(acceleration, (int, float)) and 0.0 < acceleration <= 1.0):
+        raise RobotError(f"{skill.name}: acceleration {acceleration!r} is outside (0, 1], the fraction of the "
+                         f"declared joint accelerations of robot {skill.robot.info.name!r}")
+    out = {}
+    if zone:
+        out["zone"] = float(zone)
+    if acceleration != 1.0:
+        out["acceleration"] = float(acceleration)
+    return out
+
+
+def _plan(skill: PrimitiveSkill, move: Any, *args: Any) -> Motion:
+    """``move(*args, **blending)``; a refusal names the skill (the task names its step)."""
+    keywords = _blending(skill)
+    try:
+        return move(*args, **keywords)
+    except RobotError as e:
+        raise RobotError(f"{skill.name}: {e}") from e
+    except TypeError as e:
+        if keywords:
+            raise RobotError(f"{skill.name}: robot {skill.robot.info.name!r} does not support "
+                             f"{' and '.join(keywords)}: {e}") from e
+        raise
+
+
 class MoveToPose(_Move):
     description = SkillDescription(
         name="move_to_pose",
         description="move the tool center point (TCP) of the robot to the given pose with the specified velocity",
         parameters=(Param("pose", "pose", unit="m, quaternion (w, x, y, z)",
-                          description="target pose of the TCP in the world frame"), _TCP_SPEED),
+                          description="target pose of the TCP in the world frame"), _TCP_SPEED,
+                    _ZONE, _ACCELERATION),
         results=(_REACHED,),
         capabilities=frozenset({"cartesian_motion"}),
     )
 
     def plan_motion(self) -> Motion:
-        return self.robot.move_to_pose(self.parameters["pose"], self._tcp_speed())
+        return _plan(self, self.robot.move_to_pose, self.parameters["pose"], self._tcp_speed())
 
 
 class MoveLinear(_Move):
@@ -52,7 +104,8 @@ class MoveLinear(_Move):
         parameters=(_POSE,
                     Param("offset", "position", unit="m", default=None,
                           description="world-frame offset from the current TCP pose (instead of pose)"),
-                    Param("velocity", "float", unit="m/s", default=0.05, description="TCP speed")),
+                    Param("velocity", "float", unit="m/s", default=0.05, description="TCP speed"),
+                    _ZONE, _ACCELERATION),
         results=(_REACHED,),
         capabilities=frozenset({"cartesian_motion"}),
     )
@@ -64,7 +117,7 @@ class MoveLinear(_Move):
         if offset is not None:
             current = self.robot.tcp_pose()
             pose = tuple(c + o for c, o in zip(current[:3], offset, strict=True)) + tuple(current[3:])
-        return self.robot.move_linear(pose, self._tcp_speed())
+        return _plan(self, self.robot.move_linear, pose, self._tcp_speed())
 
 
 class MoveJoints(PrimitiveSkill):
@@ -73,7 +126,8 @@ class MoveJoints(PrimitiveSkill):
         description="move the arm's joints to the given positions, at a fraction of their speed limits",
         parameters=(Param("joints", "joints", unit="rad", description="target joint positions"),
                     Param("velocity", "float", unit="fraction of the limits", default=0.5,
-                          description="joint speed as a fraction (0, 1] of each joint's limit")),
+                          description="joint speed as a fraction (0, 1] of each joint's limit"),
+                    _ZONE, _ACCELERATION),
         results=(Param("joints", "joints", unit="rad", description="joint positions reached"),),
         capabilities=frozenset({"joint_motion"}),
     )
@@ -83,7 +137,7 @@ class MoveJoints(PrimitiveSkill):
         if not 0.0 < velocity <= 1.0:
             raise RobotError(f"{self.name}: velocity {velocity} is outside (0, 1], the fraction of "
                              "each joint's speed limit")
-        return self.robot.move_joints(self.parameters["joints"], velocity)
+        return _plan(self, self.robot.move_joints, self.parameters["joints"], velocity)
 
     def on_completing(self) -> bool:
         self.results["joints"] = tuple(self.robot.joint_positions())
@@ -109,7 +163,14 @@ class Grip(PrimitiveSkill):
                           description="finger opening to open or close to (default: on open, 16 mm wider "
                                       "than now, enough to release what is held; on close, 0)"),
                     Param("expect_object", "bool", default=True,
-                          description="on close, fail if nothing is held")),
+                          description="on close, fail if nothing is held"),
+                    Param("speed", "float", unit="m/s", default=None,
+                          description="finger travel speed (per finger; default the robot's own; the 2F-85 "
+                                      "does 0.02-0.15 m/s)"),
+                    Param("object_width", "float", unit="m", default=None,
+                          description="on close, the width of the object expected between the pads: the "
+                                      "fingers travel at 'speed' until just before it and squeeze gently "
+                                      "(default: the whole close at the gentle squeeze speed)")),
         results=(Param("width", "float", unit="m", description="finger opening reached"),
                  Param("holding", "bool", description="whether an object is held")),
         capabilities=frozenset({"gripper"}),
@@ -124,7 +185,16 @@ class Grip(PrimitiveSkill):
             raise RobotError(f"{self.name}: action must be 'open' or 'close', got {action!r}")
         if width is None:
             width = self.robot.gripper_state().width + self.RELEASE_MARGIN if action == "open" else 0.0
-        return self.robot.grip(width, self.parameters["force"])
+        speed, object_width = self.parameters["speed"], self.parameters["object_width"]
+        keywords: dict[str, float] = {}
+        if speed is not None:
+            keywords["speed"] = speed
+        if object_width is not None and action == "close":
+            keywords["contact_width"] = object_width
+        try:
+            return self.robot.grip(width, self.parameters["force"], **keywords)
+        except RobotError as e:
+            raise RobotError(f"{self.name}: {e}") from e
 
     def on_completing(self) -> bool:
         state = self.robot.gripper_state()
