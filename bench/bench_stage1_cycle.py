@@ -3,18 +3,21 @@
 Measured (simulated time, through the installed skills and the Application's task
 controller on the simulated cell):
   * per brick of the stage-1 demo: from the first step of a brick (opening the
-    gripper) to the end of its last (retreat after release), and its breakdown by
-    skill; also the whole demo's time divided by its bricks;
+    gripper or the approach) to the end of its last (retreat after release), and
+    its breakdown by phase (approach: open, over, down; grasp: the squeezes and
+    what lies between them; transfer: lift and carry; place: lower and release;
+    retreat) and by skill; also the whole demo's time divided by its bricks;
   * the data sheet's standard cycle run as a plan of primitive skills on the same
     arm: up 25 mm, 300 mm across, down 25 mm and back, at the cell's TCP speed
-    limit (1 m/s), every corner a stop (the cell has no blended zones); once with
-    straight lines (move_linear), once with the 300 mm legs joint-interpolated
-    (move_to_pose).
+    limit (1 m/s); with straight lines (move_linear) and with the 300 mm legs
+    joint-interpolated (move_to_pose), each once with every corner a stop and once
+    blended (zone 12.5 mm, half the 25 mm legs, at the upper corners; the lower
+    ones reverse, so they stop).
 
 Baseline: ABB's published standard cycle for the IRB 140, "25 x 300 x 25 mm with
 1 kg: 0.85 s" (data sheet ROB0013EN; `standard_cycle` in domains/lego/cell.yaml).
-Ratio = simulated / 0.85 s. No target is set for this figure, so the closing lines
-are INFO lines, not PASS/MISS.
+Ratio = simulated / 0.85 s. Targets (issue 16): the standard cycle <= 1.3x the data
+sheet; a stage-1 brick <= 3.0 s.
 
     MUJOCO_GL=egl python bench/bench_stage1_cycle.py
 """
@@ -68,21 +71,36 @@ def run(app, cell, plan) -> StepTimes:
     return times
 
 
-def standard_cycle(app, cell, joint_legs: bool) -> tuple[float, StepTimes]:
+PHASES = {"open": "approach", "over": "approach", "over_centre": "approach", "down_centre": "approach",
+          "centre": "grasp", "let_go": "grasp", "up_centre": "grasp", "turn": "grasp", "down": "grasp",
+          "grasp": "grasp", "lift": "transfer", "carry": "transfer", "lower": "place", "release": "place",
+          "retreat": "retreat"}
+"""Plan step (id after ``b<n>_``) -> phase. In the centring plans the second approach (turn, down) is
+part of the grasp; in the aimed plans ``down`` is the approach's."""
+
+CYCLE_TARGET, BRICK_TARGET = 1.3, 3.0
+
+
+def phase_of(step_name: str, centring: bool) -> str:
+    return "approach" if step_name == "down" and not centring else PHASES[step_name]
+
+
+def standard_cycle(app, cell, joint_legs: bool, zone: float = 0.0) -> tuple[float, StepTimes]:
     spec = cell.data.cell["arm"]["standard_cycle"]
     up, across = float(spec["up"]), float(spec["across"])
     z = cell.data.table_top + 0.10
     a, b = [0.42, -across / 2, z], [0.42, across / 2, z]
     speed = cell.info.max_tcp_speed
 
-    def leg(skill: str, p: list[float]) -> dict:
-        return {"skill": skill, "parameters": {"pose": [*p, *DOWN], "velocity": speed}}
+    def leg(skill: str, p: list[float], blend: float = 0.0) -> dict:
+        extra = {"zone": blend} if blend else {}
+        return {"skill": skill, "parameters": {"pose": [*p, *DOWN], "velocity": speed, **extra}}
 
     lift = lambda p: [p[0], p[1], p[2] + up]  # noqa: E731
     across_skill = "move_to_pose" if joint_legs else "move_linear"
     steps = [leg("move_to_pose", a),
-             leg("move_linear", lift(a)), leg(across_skill, lift(b)), leg("move_linear", b),
-             leg("move_linear", lift(b)), leg(across_skill, lift(a)), leg("move_linear", a)]
+             leg("move_linear", lift(a), zone), leg(across_skill, lift(b), zone), leg("move_linear", b),
+             leg("move_linear", lift(b), zone), leg(across_skill, lift(a), zone), leg("move_linear", a)]
     plan = app.parse_plan({"name": "standard_cycle", "steps": steps})
     times = run(app, cell, plan)
     return sum(times.took[f"step{i}"] for i in range(2, 8)), times
@@ -94,7 +112,8 @@ def main() -> None:
     stage = prepare(manager)
     cell = manager.make_robot("mujoco_cell", {"data_dir": str(stage.data.folder)})
     app = Application(manager=manager, robot=cell)
-    reference = float(cell.data.cell["arm"]["standard_cycle"]["time"])
+    spec = cell.data.cell["arm"]["standard_cycle"]
+    reference, zone = float(spec["time"]), 0.5 * float(spec["up"])
     try:
         per_brick, by_skill, by_phase = [], defaultdict(float), defaultdict(float)
         start = cell.time
@@ -106,34 +125,42 @@ def main() -> None:
             for step in plan.steps:
                 if step.id.startswith("b"):
                     by_skill[step.skill] += times.took[step.id]
-                    by_phase[step.id.partition("_")[2]] += times.took[step.id]
+                    by_phase[phase_of(step.id.partition("_")[2], centring=False)] += times.took[step.id]
         demo_total = cell.time - start
-        linear, _ = standard_cycle(app, cell, joint_legs=False)
-        joint, _ = standard_cycle(app, cell, joint_legs=True)
+        cycles = {
+            "straight lines, stop at every corner": standard_cycle(app, cell, False)[0],
+            "300 mm legs joint-interpolated, stop at every corner": standard_cycle(app, cell, True)[0],
+            f"straight lines, upper corners blended (zone {zone * 1e3:.1f} mm)": standard_cycle(app, cell, False,
+                                                                                               zone)[0],
+            f"300 mm legs joint-interpolated, blended (zone {zone * 1e3:.1f} mm)": standard_cycle(app, cell, True,
+                                                                                                 zone)[0],
+        }
     finally:
         app.close()
     bricks = len(per_brick)
     mean = float(np.mean(per_brick))
     print("bench_stage1_cycle: simulated seconds; baseline: ABB IRB 140 data sheet standard cycle "
           f"(25 x 300 x 25 mm, 1 kg) {reference:.2f} s")
-    print(f"  {'what':<58} {'simulated':>10} {'data sheet':>10} {'ratio':>7}")
-    rows = [
-        ("standard cycle, straight lines at 1 m/s, stop at corners", linear),
-        ("standard cycle, 300 mm legs joint-interpolated", joint),
+    print(f"  {'what':<66} {'simulated':>10} {'data sheet':>10} {'ratio':>7}")
+    rows = [(f"standard cycle at 1 m/s, {what}", value) for what, value in cycles.items()] + [
         (f"per brick, stage-1 plan (mean of {bricks}; min {min(per_brick):.2f}, max {max(per_brick):.2f})", mean),
         (f"per brick, whole demo / bricks ({demo_total:.1f} s / {bricks})", demo_total / bricks),
     ]
     for what, value in rows:
-        print(f"  {what:<58} {value:9.2f}s {reference:9.2f}s {value / reference:6.2f}x")
-    print("  where a brick's time goes (mean per brick): "
+        print(f"  {what:<66} {value:9.2f}s {reference:9.2f}s {value / reference:6.2f}x")
+    order = ("approach", "grasp", "transfer", "place", "retreat")
+    print("  per brick by phase (mean): " + ", ".join(f"{p} {by_phase[p] / bricks:.2f} s" for p in order)
+          + f" (sum {sum(by_phase.values()) / bricks:.2f} s)")
+    print("  per brick by skill (mean): "
           + ", ".join(f"{skill} {t / bricks:.2f} s" for skill, t in sorted(by_skill.items(), key=lambda kv: -kv[1])))
-    phases = sorted(by_phase.items(), key=lambda kv: -kv[1])[:6]
-    print("  longest phases (mean per brick): " + ", ".join(f"{p} {t / bricks:.2f} s" for p, t in phases))
-    best = min(linear, joint)
-    # No target is set for this figure (issue 3 asks for it side by side): INFO, not PASS/MISS.
-    print(f"INFO arm standard cycle {best:.2f} s = {best / reference:.2f}x the data sheet's {reference:.2f} s")
-    print(f"INFO per-brick cycle of the stage-1 plans {mean:.2f} s = {mean / reference:.1f}x the data sheet's "
-          "standard cycle (a brick is a centring squeeze, a grasp, a place and four vertical approaches)")
+    best = min(cycles.values())
+    ratio = best / reference
+    print(f"{'PASS' if ratio <= CYCLE_TARGET else 'MISS'} arm standard cycle {best:.2f} s = {ratio:.2f}x the "
+          f"data sheet's {reference:.2f} s (target <= {CYCLE_TARGET}x)")
+    print(f"{'PASS' if mean <= BRICK_TARGET else 'MISS'} per-brick cycle of the stage-1 plans {mean:.2f} s "
+          f"(target <= {BRICK_TARGET:.1f} s) = {mean / reference:.1f}x the data sheet's standard cycle "
+          "(a brick is an aimed squeeze, a place and four vertical approaches)")
+
 
 if __name__ == "__main__":
     main()

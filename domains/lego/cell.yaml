@@ -40,21 +40,22 @@ arm:
     # sized from the data sheet's standard cycle (25 x 300 x 25 mm in 0.85 s, below):
     # a 300 mm leg at 1 m/s needs about 10 m/s^2 at the TCP, i.e. about 1600 deg/s^2
     # on axis 1 at 0.4 m radius, which is then about 0.13 s to full speed on axes 1-3
-    # and 0.1 s on the wrist; jerk reaches that acceleration in 40 ms (axes 1-3) and
-    # 25 ms (wrist), soft enough for the servos to track without overshoot.
-    - {name: j1, range_deg: [-180, 180], speed_deg: 200, accel_deg: 1600, jerk_deg: 40000,  armature: 2.0, kp: 25000, kv: 800}
-    - {name: j2, range_deg: [-90, 110],  speed_deg: 200, accel_deg: 1600, jerk_deg: 40000,  armature: 2.0, kp: 25000, kv: 800}
-    - {name: j3, range_deg: [-230, 50],  speed_deg: 260, accel_deg: 2000, jerk_deg: 50000,  armature: 1.0, kp: 10000, kv: 300}
-    - {name: j4, range_deg: [-200, 200], speed_deg: 360, accel_deg: 3600, jerk_deg: 144000, armature: 0.3, kp: 3000,  kv: 60}
-    - {name: j5, range_deg: [-115, 115], speed_deg: 360, accel_deg: 3600, jerk_deg: 144000, armature: 0.3, kp: 3000,  kv: 60}
-    - {name: j6, range_deg: [-400, 400], speed_deg: 450, accel_deg: 4400, jerk_deg: 176000, armature: 0.1, kp: 1000,  kv: 20}
+    # and 0.1 s on the wrist; jerk reaches that acceleration in 20 ms (axes 1-3) and
+    # 15 ms (wrist); the motions feed the torque of their accelerations forward, so the
+    # servos track them and stop without overshoot.
+    - {name: j1, range_deg: [-180, 180], speed_deg: 200, accel_deg: 1600, jerk_deg: 80000,  armature: 2.0, kp: 25000, kv: 800}
+    - {name: j2, range_deg: [-90, 110],  speed_deg: 200, accel_deg: 1600, jerk_deg: 80000,  armature: 2.0, kp: 25000, kv: 800}
+    - {name: j3, range_deg: [-230, 50],  speed_deg: 260, accel_deg: 2000, jerk_deg: 100000, armature: 1.0, kp: 10000, kv: 300}
+    - {name: j4, range_deg: [-200, 200], speed_deg: 360, accel_deg: 3600, jerk_deg: 240000, armature: 0.3, kp: 3000,  kv: 60}
+    - {name: j5, range_deg: [-115, 115], speed_deg: 360, accel_deg: 3600, jerk_deg: 240000, armature: 0.3, kp: 3000,  kv: 60}
+    - {name: j6, range_deg: [-400, 400], speed_deg: 450, accel_deg: 4400, jerk_deg: 290000, armature: 0.1, kp: 1000,  kv: 20}
   # Link masses (kg): ASSUMED split of the 98 kg robot (the base is fixed).
   link_masses: [25.0, 15.0, 12.0, 4.0, 2.0, 0.3]
   home_deg: [0, 0, 0, 0, 90, 0]   # tool pointing down over the work area
   # Arm turned away so the overhead camera sees the whole work area (at home the
   # forearm, 0.3 m below the camera, hides a band across the image).
   camera_clear_deg: [180, -20, 0, 0, 90, 0]
-  max_tcp_speed: 1.0       # m/s, a cell limit (the IRB 140 itself does 2.5 m/s)
+  max_tcp_speed: 2.5       # m/s, the IRB 140 data sheet's TCP speed
   # Standard cycle of the ABB IRB 140 data sheet (ROB0013EN): "25 x 300 x 25 mm
   # cycle with 1 kg: 0.85 s" (up 25 mm, 300 mm across, down 25 mm, and back). The
   # figure is as quoted in issue 3; it was not re-checked against the PDF offline.

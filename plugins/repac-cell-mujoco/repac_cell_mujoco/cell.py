@@ -104,6 +104,7 @@ class MujocoCell:
         self.control_period = self.timestep * self.substeps
         self.speed_limits = np.array([j.speed for j in joints])
         self.accel_limits = np.array([j.accel for j in joints])
+        self.arm_kp = np.array([j.kp for j in joints])
         self.jerk_limits = np.radians([float(j["jerk_deg"]) for j in arm["joints"]])
         self.settle_tolerance = float(arm["settle_tolerance"])
         self.settle_speed = float(arm["settle_speed"])

@@ -91,6 +91,16 @@ class Kinematics:
             out[i] = self._tcp_pos
         return out
 
+    def inertia(self, q: np.ndarray) -> np.ndarray:
+        """The arm's joint-space inertia matrix at ``q`` (armature included), for torque feed-forward."""
+        self._set(q)
+        m, d = self._model, self._data
+        mujoco.mj_comPos(m, d)
+        mujoco.mj_crb(m, d)
+        full = np.empty((m.nv, m.nv))
+        mujoco.mj_fullM(m, d, full)
+        return full[self._dadr][:, self._dadr]
+
     def fk(self, q: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
         """TCP position and (w, x, y, z) quaternion for joint vector ``q``."""
         self._set(np.asarray(q, dtype=float))

@@ -258,7 +258,7 @@ class _Setpoints:
         self.count = count
         self.q: list[np.ndarray] = list(q)
         self.qdot: list[np.ndarray] = list(qdot)
-        self.rows: list[np.ndarray] = list(cell._arm_rows(q, qdot))
+        self.rows: list[np.ndarray] = list(cell._arm_rows(q + _feed_forward(cell, q, qdot), qdot))
         #: s, ds/dt and d2s/dt2 at the end of each cycle.
         self.s: list[float] = s.tolist()
         self.sdot: list[float] = sdot.tolist()
@@ -273,6 +273,26 @@ class _Setpoints:
             inside = (s >= blend_s) & ((sddot < 0.0) | (s >= 1.0))
             if inside.any():
                 self.blend = int(inside.argmax())
+
+
+def _feed_forward(cell: MujocoCell, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
+    """Position setpoint offsets that make the servos apply the torque the accelerations need.
+
+    The servos are PD on the position error: without this the arm lags its setpoint by
+    about M qddot / kp while it accelerates and overshoots when it brakes, and every stop
+    waits for that to die out. The accelerations are the finite differences of the
+    commanded velocities; M is the arm's inertia matrix at the start of the motion for
+    its first half and at its end for the second (one evaluation each).
+    """
+    count = len(q)
+    if count < 2:
+        return np.zeros_like(q)
+    acc = np.gradient(qdot, cell.control_period, axis=0)
+    half = count // 2
+    torque = np.empty_like(q)
+    torque[:half] = acc[:half] @ cell.kinematics.inertia(q[0]).T
+    torque[half:] = acc[half:] @ cell.kinematics.inertia(q[-1]).T
+    return torque / cell.arm_kp
 
 
 def _superpose(cell: MujocoCell, ends: tuple[float, np.ndarray, np.ndarray], q: np.ndarray, qdot: np.ndarray,

@@ -134,7 +134,7 @@ class Planner:
         for zone, whose in ((blend.zone, "blend radius"), (blend.previous_zone, "blend radius of the move before")):
             if not (isinstance(zone, (int, float)) and math.isfinite(zone) and zone >= 0.0):
                 raise RobotError(f"{whose} must be a distance >= 0 m, got {zone!r}")
-            if zone > 0.0 and zone > 0.5 * length + 1e-9:
+            if zone > 0.0 and zone > 0.5 * length + 1e-5:  # 10 um: IK residuals of the ends
                 raise RobotError(f"{whose} {zone:.4g} m is more than half of this move "
                                  f"({length * 1e3:.1f} mm of TCP path): at most {0.5 * length:.4g} m")
         try:

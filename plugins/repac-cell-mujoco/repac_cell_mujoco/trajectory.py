@@ -125,30 +125,29 @@ def scaling_limits(
 ) -> Limits:
     """Largest ds/dt, d2s/dt2 and d3s/dt3 that keep every joint within ``speed``, ``accel``, ``jerk``.
 
-    Joint acceleration is q' s'' + q'' s'^2; when the path is curved (q'' != 0)
-    half of each joint's budget goes to each term. Joint jerk is bounded the same
-    way by its first term, q' s''' (with half the budget on a curved path): the
-    other terms (3 q'' s' s'', q''' s'^3) are small on the cell's gently curved
-    lines, and the servos never see a jerk step either way.
+    Joint acceleration is q' s'' + q'' s'^2 (primes: d/ds). On a curved path
+    (q'' != 0) ds/dt is first kept low enough that the second term takes at most
+    half of any joint's budget, and d2s/dt2 gets what the second term leaves at that
+    speed (bounds of |q'| and |q''| over the whole path). Joint jerk is bounded by
+    its first term, q' s''', with the same share of each joint's budget as the
+    acceleration's: its other terms are small on the cell's gently curved paths.
     """
     # Six joints: plain float arithmetic (the same divisions and roots) beats numpy's overhead.
     d1, d2 = (b.tolist() for b in path.bounds())
     speed, accel, jerk = speed.tolist(), accel.tolist(), jerk.tolist()
-    curved = any(v > 1e-12 for v in d2)
-    share = 0.5 if curved else 1.0
     sdot = min((v / d for v, d in zip(speed, d1, strict=True) if d > 1e-12), default=math.inf)
-    sddot = min((share * a / d for a, d in zip(accel, d1, strict=True) if d > 1e-12), default=math.inf)
-    sdddot = min((share * j / d for j, d in zip(jerk, d1, strict=True) if d > 1e-12), default=math.inf)
-    if curved:
-        sdot = min(sdot, min((math.sqrt(share * a / d) for a, d in zip(accel, d2, strict=True) if d > 1e-12),
-                             default=math.inf))
+    sdot = min(sdot, min((math.sqrt(0.5 * a / d) for a, d in zip(accel, d2, strict=True) if d > 1e-12),
+                         default=math.inf))
     sdot = min(sdot, sdot_cap)
     if not math.isfinite(sdot):  # zero-length path
-        sdot = sddot = sdddot = 1.0
+        return Limits(1.0, 1.0, 1.0)
+    sddot = sdddot = math.inf
+    for a, j, first, second in zip(accel, jerk, d1, d2, strict=True):
+        if first > 1e-12:
+            share = 1.0 - second * sdot * sdot / a  # what the centripetal term leaves, >= 1/2
+            sddot = min(sddot, share * a / first)
+            sdddot = min(sdddot, share * j / first)
     return Limits(sdot, min(sddot, 1e6), min(sdddot, 1e8))
-
-
-_OTG = Ruckig(1)  # offline: whole trajectories, no control cycle of its own
 
 
 class Profile:
@@ -186,7 +185,7 @@ class Profile:
         inp.max_jerk = [limits.jerk]
         trajectory = Trajectory(1)
         try:
-            result = _OTG.calculate(inp, trajectory)
+            result = Ruckig(1).calculate(inp, trajectory)  # offline: no control cycle of its own (3 us to make)
         except RuntimeError as e:  # ruckig raises on invalid input
             raise ProfileError(f"ruckig: {e}") from e
         if result not in (Result.Working, Result.Finished):
