@@ -89,8 +89,8 @@ def test_joint_motion_respects_speed_and_acceleration_limits(cell: MujocoCell) -
     motion = cell.move_joints(target, 1.0)
     assert isinstance(motion, Motion)
     refs = []
-    while not motion.step():
-        refs.append(cell.mjdata.ctrl[cell._act_pos].copy())
+    while not motion.step():  # the path's setpoints (ctrl adds the torque feed-forward to them)
+        refs.append(np.array(cell._q_ref))
     refs = np.array(refs)
     dt = cell.control_period
     vel = np.diff(refs, axis=0) / dt
@@ -124,7 +124,7 @@ def test_planned_line_stays_on_the_line(cell: MujocoCell, offset, turn_deg: floa
     p0, r0 = split(cell.tcp_pose())
     r1 = quat_mul(r0, yaw_quat(math.radians(turn_deg)))
     p1 = p0 + np.array(offset)
-    path, _, _ = cell.planner.linear(cell._q_ref, make_pose(p1, r1), 0.2)
+    path, *_ = cell.planner.linear(cell._q_ref, make_pose(p1, r1), 0.2)
     for s, q in zip(np.linspace(0.0, 1.0, 401), path.eval_many(np.linspace(0.0, 1.0, 401))[0], strict=True):
         position, quat = cell.kinematics.fk(q)
         assert np.linalg.norm(position - (p0 + s * (p1 - p0))) < 5e-6
@@ -139,7 +139,7 @@ def test_line_near_the_wrist_singularity_is_planned_with_more_knots(cell: Mujoco
     p_mid, r_mid = split(cell.forward_kinematics(q_mid))
     start = np.array(cell.solve_ik(make_pose(p_mid - offset, r_mid), q_mid))
     goal = p_mid + offset
-    path, _, _ = cell.planner.linear(start, make_pose(goal, r_mid), 0.25)
+    path, *_ = cell.planner.linear(start, make_pose(goal, r_mid), 0.25)
     assert len(path.knots) - 1 > math.ceil(2 * np.linalg.norm(offset) / 0.05)  # refined
     p0 = p_mid - offset
     for s, q in zip(np.linspace(0.0, 1.0, 201), path.eval_many(np.linspace(0.0, 1.0, 201))[0], strict=True):

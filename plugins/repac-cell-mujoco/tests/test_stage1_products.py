@@ -111,7 +111,8 @@ def test_demo_assembles_a_product_and_saves_a_self_contained_replay(tmp_path, ca
 
 
 def test_plan_centres_bricks_lying_off_the_expected_pose(manager, data_dir) -> None:
-    """A brick 5 mm off along both axes and turned 10 deg is still placed within tolerance."""
+    """A brick 5 mm off along both axes and turned 10 deg is still placed within tolerance by the
+    plans for uncertain poses (two squeezes, 90 deg apart)."""
     cell = MujocoCell({"data_dir": str(data_dir)})
     data = cell.data
     app = Application(manager=manager, robot=cell)
@@ -121,10 +122,25 @@ def test_plan_centres_bricks_lying_off_the_expected_pose(manager, data_dir) -> N
             position, quat = split(part.expected)
             cell.set_brick_pose(part.brick, make_pose(position + [dx * 1e-3, dy * 1e-3, 0],
                                                       quat_mul(quat, yaw_quat(math.radians(yaw)))))
-        task = app.run(app.load_plan(products.plan_path(data, "bridge")), timeout=60)
+        task = app.run(app.parse_plan(products.plan_data(data, "bridge", centring=True)), timeout=60)
     finally:
         app.close()
     assert task.status is TaskStatus.DONE, task.failure
     cell.settle(0.2)
     errors = np.array([placement_error(cell, p.brick, p.target) for p in parts])
     assert np.all(errors[:, 0] < 1.5e-3) and np.all(errors[:, 1] < 3.0), errors
+
+
+def test_committed_plans_squeeze_once_and_stop_where_they_grip_or_place(data_dir) -> None:
+    """Bricks in their compartments are where the plans expect them: one aimed squeeze each;
+    the moves that end at a grasp or a place stop (zone 0), the others blend."""
+    data = load_cell_data(data_dir)
+    for name in products.product_names(data):
+        steps = products.plan_data(data, name)["steps"]
+        closes = [s for s in steps if s["skill"] == "grip" and s["parameters"]["action"] == "close"]
+        assert len(closes) == len(products.parts(data, name))
+        for before, after in zip(steps, steps[1:]):
+            zone = before["parameters"].get("zone", 0.0)
+            if after["skill"] == "grip" or before["id"].endswith(("_down", "_lower")):
+                assert zone == 0.0, before["id"]
+        assert any(s["parameters"].get("zone") for s in steps)

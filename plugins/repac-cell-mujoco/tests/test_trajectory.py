@@ -6,20 +6,36 @@ import numpy as np
 import pytest
 
 from repac_cell_mujoco import MujocoCell
-from repac_cell_mujoco.trajectory import JointPath, SampledPath, Trapezoid
+from repac_cell_mujoco.trajectory import JointPath, Limits, Profile, SampledPath
 
 
-@pytest.mark.parametrize("s0, vmax, amax", [(0.0, 1.7, 5.0), (0.4, 0.8, 30.0), (0.0, 50.0, 2.0), (0.999, 1.0, 1.0)])
-def test_trapezoid_at_many_is_at_for_every_time(s0: float, vmax: float, amax: float) -> None:
-    profile = Trapezoid(s0, vmax, amax)
-    t_acc, t_flat, _ = profile._shape
-    times = np.sort(np.concatenate([
-        np.linspace(-0.1, profile.duration + 0.1, 501),
-        [0.0, t_acc, t_acc + t_flat, profile.duration],  # every branch boundary, exactly
-    ]))
-    s, sdot = profile.at_many(times)
-    expected = np.array([profile.at(float(t)) for t in times])
-    assert np.array_equal(s, expected[:, 0]) and np.array_equal(sdot, expected[:, 1])
+@pytest.mark.parametrize("s0, v0, a0, limits", [
+    (0.0, 0.0, 0.0, Limits(1.7, 5.0, 80.0)), (0.4, 0.0, 0.0, Limits(0.8, 30.0, 900.0)),
+    (0.0, 0.0, 0.0, Limits(50.0, 2.0, 10.0)), (0.999, 0.0, 0.0, Limits(1.0, 1.0, 1.0)),
+    (0.3, 1.5, -2.0, Limits(2.0, 10.0, 200.0)),  # resumed while still moving
+])
+def test_profile_reaches_the_end_at_rest_within_its_limits(s0: float, v0: float, a0: float, limits: Limits) -> None:
+    profile = Profile.to_end(s0, v0, a0, limits)
+    t = np.linspace(0.0, profile.duration, 2001)
+    s, sdot, sddot = profile.at_many(t)
+    assert s[0] == pytest.approx(s0) and sdot[0] == pytest.approx(v0) and sddot[0] == pytest.approx(a0)
+    assert s[-1] == 1.0 and sdot[-1] == 0.0 and sddot[-1] == 0.0
+    assert (np.abs(sdot) <= limits.velocity * (1 + 1e-9)).all()
+    assert (np.abs(sddot) <= limits.acceleration * (1 + 1e-9)).all()
+    jerk = np.abs(np.diff(sddot)) / (t[1] - t[0])
+    assert (jerk <= limits.jerk * (1 + 1e-6)).all()  # jerk-limited: the acceleration never steps
+    assert np.allclose(np.diff(s) / (t[1] - t[0]), 0.5 * (sdot[1:] + sdot[:-1]), atol=1e-3 * limits.velocity)
+    one_by_one = np.array([profile.at(float(x)) for x in t[::50]])
+    assert np.array_equal(one_by_one[:, 0], s[::50])
+
+
+def test_brake_stops_as_soon_as_the_limits_allow() -> None:
+    limits = Limits(3.0, 10.0, 100.0)
+    brake = Profile.brake(0.5, 2.0, 5.0, limits)
+    s_end, sdot_end, _ = brake.at(brake.duration)
+    assert sdot_end == 0.0 and 0.5 < s_end < 1.0
+    s, sdot, sddot = brake.at_many(np.linspace(0.0, brake.duration, 500))
+    assert (np.diff(s) >= -1e-12).all() and (np.abs(sddot) <= 10.0 + 1e-9).all()
 
 
 def test_paths_evaluate_the_same_one_by_one_and_all_at_once() -> None:
@@ -41,19 +57,21 @@ class SetpointLog(MujocoCell):
         super().__init__(config)
 
     def _step_physics(self, nstep: int) -> None:
-        self.commands.append((self._ctrl[self._act_pos].copy(), self._ctrl[self._act_vel].copy()))
+        # The path's setpoint the cell keeps (the ctrl row adds the torque feed-forward to it).
+        self.commands.append((np.array(self._q_ref), self._ctrl[self._act_vel].copy()))
         super()._step_physics(nstep)
 
 
 def test_arm_motion_commands_the_mid_cycle_value_of_its_profile(data_dir) -> None:
+    """The motion's setpoints are its path at the profile's mid-cycle values, then the target."""
     cell = SetpointLog({"data_dir": str(data_dir)})
     pose = cell.tcp_pose()
     motion = cell.move_linear((pose[0] + 0.06, pose[1] - 0.04, pose[2] - 0.05, *pose[3:]), 0.2)
-    profile = Trapezoid(0.0, motion.sdot_max, motion.sddot_max)
+    profile = Profile.to_end(0.0, 0.0, 0.0, motion.limits)
     period, clock, expected = cell.control_period, 0.0, []
     s = 0.0
     while s < 1.0:  # the definition, cycle by cycle
-        s_mid, sdot_mid = profile.at(clock + 0.5 * period)
+        s_mid, sdot_mid, _ = profile.at(clock + 0.5 * period)
         clock += period
         s = profile.at(clock)[0]
         q, dq = motion.path.eval(s_mid)
