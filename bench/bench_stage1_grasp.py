@@ -1,14 +1,18 @@
 """Grasp reliability of the stage-1 product plans with bricks lying off their expected pose.
 
-Measured: rounds of the stage-1 demo (every product plan of domains/lego/products,
-run through the installed skills, the Application's robot and task controllers on
-the simulated cell). Before each round the cell is reset and every tray brick is
+Measured: rounds of the stage-1 demo's products, run through the installed skills,
+the Application's robot and task controllers on the simulated cell, with the plans
+for uncertain poses (``products.plan_data(..., centring=True)``: two squeezes 90 deg
+apart; the committed plans in domains/lego/products squeeze once, aimed at the
+pose the cell puts every brick at, and one squeeze cannot remove an offset along
+the jaws' width). Before each round the cell is reset and every tray brick is
 moved off the pose the plans expect by a seeded random offset, uniform in +-5 mm
 along x and y and +-10 deg in yaw. Each brick is one pick-and-place trial; a trial
 fails if its plan fails before placing it or if it ends more than 1.5 mm / 3 deg
 from its target pose (measured in the simulation, after 0.2 s of settling).
 
-Baseline, in the same run: one round with every brick at its expected pose.
+Baseline, in the same run: one round of the committed (one-squeeze) plans with every
+brick at its expected pose.
 Target: at most 1 failure in 200 trials.
 
     MUJOCO_GL=egl python bench/bench_stage1_grasp.py [--trials 200] [--seed 0]
@@ -66,6 +70,8 @@ def main() -> None:
     wall = time.perf_counter()
     try:
         baseline = run_products(app, cell, stage)
+        stage.plans = {name: app.parse_plan(products.plan_data(stage.data, name, centring=True))
+                       for name in stage.plans}
         rows, failures = [], []
         for k in range(rounds):
             cell.reset()

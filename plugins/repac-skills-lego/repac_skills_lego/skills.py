@@ -46,11 +46,13 @@ from .world import (
 )
 
 APPROACH = 0.05  # m above grasp and place poses
-DOWN_SPEED = 0.1  # m/s straight down to grasp or place
-UP_SPEED = 0.2  # m/s straight up after grasp or release
+DOWN_SPEED = 0.5  # m/s straight down to grasp or place (a jerk-limited stop on the pose)
+UP_SPEED = 1.0  # m/s straight up after grasp or release
+ZONE = 0.02  # m: the move over a grasp or place blends into the move down (at most half of APPROACH)
+FINGER_SPEED = 0.15  # m/s per finger (2F-85 data sheet: 0.02-0.15): travel before the squeeze, opening
 
-_VELOCITY = Param("velocity", "float", unit="m/s", default=0.5,
-                  description="TCP speed of the transfer moves (the straight moves down and up are slower)")
+_VELOCITY = Param("velocity", "float", unit="m/s", default=1.0,
+                  description="TCP speed of the transfer moves (the straight moves down are slower)")
 _FORCE = Param("force", "float", unit="N", default=20.0, description="squeezing force of the grasp")
 
 
@@ -179,8 +181,16 @@ def _plan_pick(skill: Any) -> dict[str, Any]:
     """Script state: the grasp from the brick's pose on the blackboard and its type's sizes."""
     brick, gripper = skill.objects["brick"], skill.objects["gripper"]
     kind = brick_type(skill, brick, skill.parameters["brick"])
-    grasp = geo.grasp_pose(brick["pose"], kind.half_size, gripper["pad_half_height"], _reference(skill))
-    return {"opening": kind.grip_opening, "over": geo.above(grasp, APPROACH), "grasp": grasp}
+    reference = _reference(skill)
+    grasp = geo.grasp_pose(brick["pose"], kind.half_size, gripper["pad_half_height"], reference)
+    over = geo.above(grasp, APPROACH)
+    return {"opening": kind.grip_opening, "over": over, "grasp": grasp, "zone": _zone(reference, over),
+            "across": 2 * min(kind.half_size[0], kind.half_size[1])}
+
+
+def _zone(start: geo.Pose, over: geo.Pose) -> float:
+    """Blend radius of the move to ``over``: ZONE, or less when that move is short (at most half of it)."""
+    return min(ZONE, 0.5 * math.dist(start[:3], over[:3]))
 
 
 class PickBrick(ObjectSkill, CompositeSkill):
@@ -208,12 +218,13 @@ class PickBrick(ObjectSkill, CompositeSkill):
         initial="plan",
         states={
             "plan": Script(_plan_pick, then="open"),
-            "open": Call("grip", {"action": "open", "width": Result("plan", "opening"), "force": Arg("force")},
-                         then="over"),
-            "over": Call("move_to_pose", {"pose": Result("plan", "over"), "velocity": Arg("velocity")},
-                         then="down"),
+            "open": Call("grip", {"action": "open", "width": Result("plan", "opening"), "force": Arg("force"),
+                                  "speed": FINGER_SPEED}, then="over"),
+            "over": Call("move_to_pose", {"pose": Result("plan", "over"), "velocity": Arg("velocity"),
+                                          "zone": Result("plan", "zone")}, then="down"),
             "down": Call("move_linear", {"pose": Result("plan", "grasp"), "velocity": DOWN_SPEED}, then="close"),
-            "close": Call("grip", {"action": "close", "width": 0.0, "force": Arg("force"), "expect_object": True},
+            "close": Call("grip", {"action": "close", "width": 0.0, "force": Arg("force"), "expect_object": True,
+                                   "speed": FINGER_SPEED, "object_width": Result("plan", "across")},
                           then="lift"),
             "lift": Call("move_linear", {"pose": Result("plan", "over"), "velocity": UP_SPEED}, then=DONE),
         },
@@ -234,8 +245,10 @@ def _plan_place(skill: Any) -> dict[str, Any]:
     brick, location, gripper = (skill.objects[n] for n in ("brick", "location", "gripper"))
     kind = brick_type(skill, brick, skill.parameters["brick"])
     target = geo.centre_on(location["pose"], kind.half_size)
-    place = geo.place_pose(target, kind.half_size, gripper["pad_half_height"], _reference(skill))
-    return {"over": geo.above(place, APPROACH), "place": place, "opening": kind.grip_opening}
+    reference = _reference(skill)
+    place = geo.place_pose(target, kind.half_size, gripper["pad_half_height"], reference)
+    over = geo.above(place, APPROACH)
+    return {"over": over, "place": place, "opening": kind.grip_opening, "zone": _zone(reference, over)}
 
 
 def _released_pose(skill: Any, tcp: geo.Pose) -> list[float]:
@@ -272,11 +285,11 @@ class PlaceBrick(ObjectSkill, CompositeSkill):
         initial="plan",
         states={
             "plan": Script(_plan_place, then="over"),
-            "over": Call("move_to_pose", {"pose": Result("plan", "over"), "velocity": Arg("velocity")},
-                         then="lower"),
+            "over": Call("move_to_pose", {"pose": Result("plan", "over"), "velocity": Arg("velocity"),
+                                          "zone": Result("plan", "zone")}, then="lower"),
             "lower": Call("move_linear", {"pose": Result("plan", "place"), "velocity": DOWN_SPEED}, then="release"),
-            "release": Call("grip", {"action": "open", "width": Result("plan", "opening"), "force": Arg("force")},
-                            then="retreat"),
+            "release": Call("grip", {"action": "open", "width": Result("plan", "opening"), "force": Arg("force"),
+                                     "speed": FINGER_SPEED}, then="retreat"),
             "retreat": Call("move_linear", {"pose": Result("plan", "over"), "velocity": UP_SPEED}, then=DONE),
         },
         results={"place_pose": Result("lower", "pose")},
@@ -314,9 +327,9 @@ class AssembleBrick(ObjectSkill, CompositeSkill):
 
     def script(self) -> Mapping[str, Any]:
         poses = _plan_place(self)
-        self.call("move_to_pose", pose=poses["over"], velocity=self.parameters["velocity"])
+        self.call("move_to_pose", pose=poses["over"], velocity=self.parameters["velocity"], zone=poses["zone"])
         lowered = self.call("move_linear", pose=poses["place"], velocity=DOWN_SPEED)
-        self.call("grip", action="open", width=poses["opening"], force=self.parameters["force"])
+        self.call("grip", action="open", width=poses["opening"], force=self.parameters["force"], speed=FINGER_SPEED)
         self.call("move_linear", pose=poses["over"], velocity=UP_SPEED)
         return {"place_pose": lowered["pose"]}
 
