@@ -216,8 +216,11 @@ def plan_data(data: CellData, product: str, centring: bool = False) -> dict[str,
             move("over", "move_to_pose", above(grasp, APPROACH), FREE_SPEED, "above the brick's pose", ZONE)
             move("down", "move_linear", grasp, DOWN_SPEED, "down to the grasp")
             what = "grasp: one aimed squeeze"
-        step("grasp", "grip", what, action="close", width=0.0, force=FORCE, expect_object=True,
-             speed=FINGER_SPEED, object_width=across)
+        # Fast finger travel only where the brick is where the plan expects it: after the centring
+        # squeeze it may still lie up to 5 mm off across the jaws, and a pad meeting it at full
+        # speed knocks it away; the whole close then runs at the gentle squeeze speed.
+        fast = {} if centring else {"speed": FINGER_SPEED, "object_width": across}
+        step("grasp", "grip", what, action="close", width=0.0, force=FORCE, expect_object=True, **fast)
         move("lift", "move_linear", above(grasp, APPROACH), UP_SPEED, "lift", ZONE)
         move("carry", "move_to_pose", above(place, APPROACH), CARRY_SPEED, "carry above the target", ZONE)
         move("lower", "move_linear", place, DOWN_SPEED, "lower onto the target")
