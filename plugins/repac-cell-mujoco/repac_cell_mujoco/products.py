@@ -203,7 +203,8 @@ def plan_data(data: CellData, product: str, centring: bool = False) -> dict[str,
             move("down_centre", "move_linear", centre, DOWN_SPEED, "down around the brick")
             step("centre", "grip", "squeeze: centres it along the grasp jaws and removes yaw",
                  action="close", width=0.0, force=FORCE, expect_object=True)
-            step("let_go", "grip", "let go", action="open", width=opening, force=FORCE, speed=FINGER_SPEED)
+            # let go at the cell's default opening speed: at full speed the pads tug the brick off centre
+            step("let_go", "grip", "let go", action="open", width=opening, force=FORCE)
             move("up_centre", "move_linear", above(centre, TURN_LIFT), UP_SPEED, "up, clear of the brick")
             # joint-interpolated: turning the tool about its own (vertical) axis is axis 6 alone
             move("turn", "move_to_pose", above(grasp, TURN_LIFT), FREE_SPEED, "turn the jaws 90 deg")
