@@ -242,8 +242,8 @@ class MujocoCell:
         return self._tail.target if self._tail is not None else self._q_ref
 
     def _arm_motion(self, plan: tuple[Any, ...]) -> ArmMotion:
-        path, limits, blend_s, zone = plan
-        return ArmMotion(self, path, limits, blend_s, zone)
+        path, limits, blend_s, zone, profile = plan
+        return ArmMotion(self, path, limits, blend_s, zone, profile)
 
     def _take_tail(self) -> Tail | None:
         tail, self._tail = self._tail, None

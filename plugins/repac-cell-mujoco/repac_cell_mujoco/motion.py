@@ -86,7 +86,7 @@ class ArmMotion(_CellMotion):
     """
 
     def __init__(self, cell: MujocoCell, path: JointPath | SampledPath, limits: Limits,
-                 blend_s: float = 1.0, zone: float = 0.0) -> None:
+                 blend_s: float = 1.0, zone: float = 0.0, profile: Profile | None = None) -> None:
         tail = cell._take_tail()
         super().__init__(cell)
         self.path = path
@@ -95,6 +95,7 @@ class ArmMotion(_CellMotion):
         self._tail = tail
         self._s, self._sdot, self._sddot = 0.0, 0.0, 0.0
         self._profile: Profile | None = None
+        self._first = profile  # from rest at s = 0, as the planner checked it
         self._braking = False
         self._clock = 0.0
         self._settle_time = 0.0
@@ -126,7 +127,10 @@ class ArmMotion(_CellMotion):
             self._check_active()  # raises
         table = self._table
         if table is None:
-            self._profile = profile = Profile.to_end(self._s, self._sdot, self._sddot, self.limits)
+            profile, self._first = self._first, None
+            if profile is None or self._s != 0.0 or self._sdot != 0.0 or self._sddot != 0.0:
+                profile = Profile.to_end(self._s, self._sdot, self._sddot, self.limits)
+            self._profile = profile
             self._braking = False
             self._table = table = _Setpoints(profile, self.path, self._cell, self._tail,
                                              self.blend_s if self.zone > 0.0 else 2.0)
@@ -151,7 +155,7 @@ class ArmMotion(_CellMotion):
         """Finish inside the zone: the rest of the table is the next motion's tail."""
         q1 = self.path.q1
         offsets = np.array(table.q[k:]) - q1 if k < table.count else np.zeros((0, len(q1)))
-        velocities = np.array(table.qdot[k:]) if k < table.count else np.zeros((0, len(q1)))
+        velocities = table.qdot[k:] if k < table.count else np.zeros((0, len(q1)))
         self._cell._tail = Tail(q1, offsets, velocities, self.zone)
         self._done = True
 
@@ -242,8 +246,11 @@ class _Setpoints:
         ends = np.empty(cycles)
         ends.fill(period)
         ends.cumsum(out=ends)  # the clock as += period advances it
-        s_mid, sdot_mid, _ = profile.at_many(ends - 0.5 * period)
-        s_end, sdot_end, sddot_end = profile.at_many(ends)
+        times = np.empty(2 * cycles)  # mid-cycle and end of every cycle: one evaluation
+        times[:cycles], times[cycles:] = ends - 0.5 * period, ends
+        s_all, sdot_all, sddot_all = profile.at_many(times)
+        s_mid, sdot_mid = s_all[:cycles], sdot_all[:cycles]
+        s_end, sdot_end, sddot_end = s_all[cycles:], sdot_all[cycles:], sddot_all[cycles:]
         count = int((s_end >= 1.0).argmax()) + 1 if s_end[-1] >= 1.0 else cycles
         q, dq = path.eval_many(s_mid[:count])
         qdot = dq * sdot_mid[:count, None]
@@ -257,7 +264,7 @@ class _Setpoints:
         # the ctrl row of setpoint and velocity feed-forward.
         self.count = count
         self.q: list[np.ndarray] = list(q)
-        self.qdot: list[np.ndarray] = list(qdot)
+        self.qdot: np.ndarray = qdot
         self.rows: list[np.ndarray] = list(cell._arm_rows(q + _feed_forward(cell, q, qdot), qdot))
         #: s, ds/dt and d2s/dt2 at the end of each cycle.
         self.s: list[float] = s.tolist()

@@ -36,9 +36,9 @@ _LINE_ANGLE_TOLERANCE = 1e-4  # rad, at segment midpoints
 _RATE_SAMPLES = np.linspace(0.0, 1.0, 33)  # s at which a joint-space line's TCP speed is sampled
 _MAX_KNOT_JUMP = 0.4  # rad between neighbouring knots: more means a singularity or flip
 
-Plan = tuple[JointPath | SampledPath, Limits, float, float]
+Plan = tuple[JointPath | SampledPath, Limits, float, float, Profile]
 """A path q(s), the limits of its time scaling, the s at which its blend zone begins (1 without
-a zone) and the zone (m)."""
+a zone), the zone (m) and its time scaling from rest."""
 
 
 def _rounded(position: np.ndarray) -> tuple[float, ...]:
@@ -138,13 +138,13 @@ class Planner:
                 raise RobotError(f"{whose} {zone:.4g} m is more than half of this move "
                                  f"({length * 1e3:.1f} mm of TCP path): at most {0.5 * length:.4g} m")
         try:
-            Profile.to_end(0.0, 0.0, 0.0, limits)
+            profile = Profile.to_end(0.0, 0.0, 0.0, limits)
         except ProfileError as e:
             raise RobotError(f"no time scaling for this move: {e}") from e
         blend_s = 1.0
         if blend.zone > 0.0:
             blend_s = float(np.interp(length - blend.zone, lengths, samples))
-        return path, limits, blend_s, float(blend.zone)
+        return path, limits, blend_s, float(blend.zone), profile
 
     def _line_path(self, q0: np.ndarray, line: _Line, segments: int, finest: int) -> SampledPath:
         """The spline of ``line``, with as few segments from ``segments`` up to ``finest`` as do."""

@@ -196,17 +196,20 @@ class Profile:
 
     @classmethod
     def _from_phases(cls, profile: Any, to_end: bool) -> Profile:
-        durations, p, v, a, j = [], [], [], [], []
+        # Every attribute read of a ruckig profile converts a whole array: read each once.
+        durations, p, v, a, j = list(profile.t), profile.p, profile.v, profile.a, profile.j
         brake = profile.brake
         if brake.duration > 0.0:  # the state was beyond a limit: ruckig brakes to within it first
-            for k in range(2):
-                if brake.t[k] > 0.0:
-                    durations.append(brake.t[k])
-                    p.append(brake.p[k]), v.append(brake.v[k]), a.append(brake.a[k]), j.append(brake.j[k])
-        for k in range(7):
-            durations.append(profile.t[k])
-            p.append(profile.p[k]), v.append(profile.v[k]), a.append(profile.a[k]), j.append(profile.j[k])
-        start = np.concatenate([[0.0], np.cumsum(durations)])
+            bt = brake.t
+            keep = [k for k in range(2) if bt[k] > 0.0]
+            bp, bv, ba, bj = brake.p, brake.v, brake.a, brake.j
+            durations = [bt[k] for k in keep] + durations
+            p, v = [bp[k] for k in keep] + list(p[:7]), [bv[k] for k in keep] + list(v[:7])
+            a, j = [ba[k] for k in keep] + list(a[:7]), [bj[k] for k in keep] + list(j)
+        else:
+            p, v, a = p[:7], v[:7], a[:7]
+        start = np.zeros(len(durations) + 1)
+        np.cumsum(durations, out=start[1:])
         end = 1.0 if to_end else float(profile.p[7])
         return cls(start, np.array(p), np.array(v), np.array(a), np.array(j), end)
 
