@@ -180,6 +180,40 @@ def test_hold_mid_motion_brakes_within_limits_stays_and_continues(manager: Skill
     assert worst < 5e-4
 
 
+def test_blended_steps_round_the_corner_and_hold_brakes_on_the_next_line(manager: SkillsManager) -> None:
+    """Two plan steps blended (zone 20 mm): no stop at the via point; a hold in the second
+    brakes on its line and unhold continues it to its target."""
+    cell = RecordingCell({"data_dir": str(DATA)})
+    app = Application(manager=manager, robot=cell)
+    try:
+        start = np.array(cell.tcp_pose()[:3])
+        via, goal = start + [0.0, 0.0, -0.05], start + [0.0, -0.25, -0.05]
+        down = list(cell.tcp_pose()[3:])
+        task = app.submit(app.parse_plan({"steps": [
+            step("move_linear", id="down", pose=[*via, *down], velocity=0.5, zone=0.02),
+            step("move_linear", id="across", pose=[*goal, *down], velocity=0.1)]}))
+        wait_for(lambda: task.current_step == 1 and task.skill is not None and task.skill.motion is not None
+                 and task.skill.motion.progress > 0.3)
+        threading.Thread(target=app.controller.hold).start()
+        wait_for(lambda: task.status is TaskStatus.HELD)
+        assert 0.3 < task.skill.motion.progress < 0.95
+        held = np.array(cell.tcp_pose()[:3])
+        app.controller.unhold()
+        assert task.wait(30) is TaskStatus.DONE, task.failure
+    finally:
+        app.close()
+    handed_over = np.array(task.results["down"]["pose"][:3])
+    assert 1e-4 < np.linalg.norm(handed_over - via) < 0.02  # completed inside the zone, still moving
+    assert np.allclose(cell.tcp_pose()[:3], goal, atol=5e-5)
+    assert abs(held[2] - via[2]) < 1e-4 and abs(held[0] - via[0]) < 1e-4  # braked on the second line
+    refs = np.array(cell.setpoints)
+    vel = np.diff(refs, axis=0) / cell.control_period
+    assert np.all(np.abs(vel).max(axis=0) <= cell.speed_limits * 1.001)
+    joint_speed = np.abs(vel).max(axis=1)
+    i_via = int(np.argmin([np.linalg.norm(np.array(cell.forward_kinematics(q)[:3]) - via) for q in refs]))
+    assert joint_speed[max(0, i_via - 3):i_via + 3].min() > 1e-3  # no stop at the corner
+
+
 @pytest.mark.parametrize("command", ["stop", "abort"])
 def test_stop_and_abort_leave_the_arm_still_and_the_brick_held(app: Application, cell, command: str) -> None:
     far = (0.45, -0.2, 0.9, *DOWN)
@@ -214,6 +248,12 @@ def test_stop_and_abort_leave_the_arm_still_and_the_brick_held(app: Application,
      "move_joints: velocity 1.5 is outside (0, 1]"),
     (step("grip", action="close", force=500.0), "grip", "grip force must be within [1.0, 100.0] N"),
     (step("grip", action="squeeze"), "grip", "grip: action must be 'open' or 'close'"),
+    (step("move_linear", offset=[0, 0, -0.05], velocity=0.2, zone=0.03), "move_linear",
+     "move_linear: blend radius 0.03 m is more than half of this move (50.0 mm of TCP path)"),
+    (step("move_linear", offset=[0, 0, -0.05], velocity=0.2, acceleration=1.5), "move_linear",
+     "move_linear: acceleration 1.5 is outside (0, 1]"),
+    (step("grip", action="open", width=0.05, speed=0.3), "grip",
+     "grip: finger speed must be within [0.02, 0.15] m/s (2F-85 data sheet), got 0.3"),
 ])
 def test_bad_input_fails_before_the_arm_moves(app: Application, cell, bad, skill, message) -> None:
     q, t = cell.joint_positions(), cell.time
