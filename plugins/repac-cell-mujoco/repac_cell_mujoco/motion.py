@@ -294,7 +294,10 @@ def _feed_forward(cell: MujocoCell, q: np.ndarray, qdot: np.ndarray) -> np.ndarr
     count = len(q)
     if count < 2:
         return np.zeros_like(q)
-    acc = np.gradient(qdot, cell.control_period, axis=0)
+    rate = 1.0 / cell.control_period
+    acc = np.empty_like(qdot)  # central differences inside, one-sided at the ends (np.gradient's, for less)
+    acc[1:-1] = (qdot[2:] - qdot[:-2]) * (0.5 * rate)
+    acc[0], acc[-1] = (qdot[1] - qdot[0]) * rate, (qdot[-1] - qdot[-2]) * rate
     half = count // 2
     torque = np.empty_like(q)
     torque[:half] = acc[:half] @ cell.kinematics.inertia(q[0]).T

@@ -92,7 +92,9 @@ class Planner:
         path = JointPath(q0.copy(), q1)
         blend = blend or Blend()
         limits = self._limits(path, self.speed_limits * fraction, blend.acceleration)
-        return self._finish(path, limits, blend, *self._tcp_lengths(path))
+        blended = blend.zone or blend.previous_zone  # the TCP path length matters only for zones
+        samples, lengths = self._tcp_lengths(path) if blended else (np.array([0.0, 1.0]), np.array([0.0, 0.0]))
+        return self._finish(path, limits, blend, samples, lengths)
 
     def to_pose(self, q0: np.ndarray, pose: Pose, speed: float, blend: Blend | None = None) -> Plan:
         """Joint-space line to the IK solution of ``pose``, TCP speed at most ``speed``."""

@@ -163,6 +163,7 @@ class Profile:
     def __init__(self, start: np.ndarray, p: np.ndarray, v: np.ndarray, a: np.ndarray, j: np.ndarray,
                  end: float | None) -> None:
         self._start, self._p, self._v, self._a, self._j = start, p, v, a, j
+        self._length = np.diff(start)  # each phase's duration
         self.duration = float(start[-1])
         self._end = end  # exact final s (to_end: 1.0); None: wherever the brake ends
 
@@ -215,9 +216,15 @@ class Profile:
 
     def at_many(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """s, ds/dt and d2s/dt2 at the times ``t`` (before 0: the start; after the end: the end, at rest)."""
+        # np.minimum/np.maximum rather than np.clip: its Python wrapper costs more than the work here.
         start = self._start
-        k = np.clip(start.searchsorted(t, "right") - 1, 0, len(self._p) - 1)
-        dt = np.clip(t - start[k], 0.0, start[k + 1] - start[k])
+        k = start.searchsorted(t, "right")
+        k -= 1
+        np.minimum(k, len(self._p) - 1, out=k)
+        np.maximum(k, 0, out=k)
+        dt = t - start[k]
+        np.maximum(dt, 0.0, out=dt)
+        np.minimum(dt, self._length[k], out=dt)
         p, v, a, j = self._p[k], self._v[k], self._a[k], self._j[k]
         s = p + dt * (v + dt * (0.5 * a + dt * (j / 6.0)))
         sdot = v + dt * (a + dt * (0.5 * j))
