@@ -41,7 +41,7 @@ steps:
   skill: move_to_pose
   parameters:
     pose: [0.548, -0.016, 0.8125, 0.0, 1.0, 0.0, 0.0]
-    velocity: 1.0
+    velocity: 0.5
     zone: 0.02
   description: 'brick 1/4 (yellow brick_2x4, tray_c_0): carry above the target'
 - id: b1_lower
@@ -89,7 +89,7 @@ steps:
   skill: move_to_pose
   parameters:
     pose: [0.548, 0.016, 0.8125, 0.0, 0.0, 1.0, 0.0]
-    velocity: 1.0
+    velocity: 0.5
     zone: 0.02
   description: 'brick 2/4 (yellow brick_2x4, tray_c_1): carry above the target'
 - id: b2_lower
@@ -137,7 +137,7 @@ steps:
   skill: move_to_pose
   parameters:
     pose: [0.548, 0.0, 0.8221, 0.0, 1.0, 0.0, 0.0]
-    velocity: 1.0
+    velocity: 0.5
     zone: 0.02
   description: 'brick 3/4 (green brick_2x4, tray_c_2): carry above the target'
 - id: b3_lower
@@ -185,7 +185,7 @@ steps:
   skill: move_to_pose
   parameters:
     pose: [0.548, 0.0, 0.8317, 0.0, 1.0, 0.0, 0.0]
-    velocity: 1.0
+    velocity: 0.5
     zone: 0.02
   description: 'brick 4/4 (white brick_2x2, tray_c_3): carry above the target'
 - id: b4_lower

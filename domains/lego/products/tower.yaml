@@ -41,7 +41,7 @@ steps:
   skill: move_to_pose
   parameters:
     pose: [0.5, -0.024, 0.8125, 0.0, 0.707107, 0.707107, 0.0]
-    velocity: 1.0
+    velocity: 0.5
     zone: 0.02
   description: 'brick 1/3 (red brick_2x4, tray_a_0): carry above the target'
 - id: b1_lower
@@ -89,7 +89,7 @@ steps:
   skill: move_to_pose
   parameters:
     pose: [0.5, -0.024, 0.8221, 0.0, 0.707107, 0.707107, 0.0]
-    velocity: 1.0
+    velocity: 0.5
     zone: 0.02
   description: 'brick 2/3 (blue brick_2x2, tray_a_1): carry above the target'
 - id: b2_lower
@@ -137,7 +137,7 @@ steps:
   skill: move_to_pose
   parameters:
     pose: [0.5, -0.024, 0.8317, 0.0, 0.707107, 0.707107, 0.0]
-    velocity: 1.0
+    velocity: 0.5
     zone: 0.02
   description: 'brick 3/3 (yellow brick_2x2, tray_a_2): carry above the target'
 - id: b3_lower

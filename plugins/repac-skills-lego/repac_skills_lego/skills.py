@@ -51,8 +51,9 @@ UP_SPEED = 1.0  # m/s straight up after grasp or release
 ZONE = 0.02  # m: the move over a grasp or place blends into the move down (at most half of APPROACH)
 FINGER_SPEED = 0.15  # m/s per finger (2F-85 data sheet: 0.02-0.15): travel before the squeeze, opening
 
-_VELOCITY = Param("velocity", "float", unit="m/s", default=1.0,
-                  description="TCP speed of the transfer moves (the straight moves down are slower)")
+_VELOCITY = Param("velocity", "float", unit="m/s", default=0.5,
+                  description="TCP speed of the transfer moves (a held brick creeps along the jaws at "
+                              "higher speeds; the straight moves down are slower)")
 _FORCE = Param("force", "float", unit="N", default=20.0, description="squeezing force of the grasp")
 
 
