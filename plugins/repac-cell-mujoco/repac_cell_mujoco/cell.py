@@ -265,14 +265,26 @@ class MujocoCell:
         """Let ``seconds`` of simulated time pass, holding every setpoint.
 
         A motion interrupted this way (not braked first) restarts from rest on its
-        path when it is stepped again.
+        path when it is stepped again. The pending tail of a blended motion that has
+        finished (its skill completed inside the zone) runs out first: it is the end of
+        that motion, a brake onto its target.
         """
         if self._active is not None:
             self._active._interrupt()
-        self._tail = None  # a blended motion's rest: the servos stop the arm where it handed over
+        tail, self._tail = self._tail, None
         for _ in range(max(0, round(seconds / self.control_period))):
+            row = tail.take() if tail is not None else None
+            if row is not None:
+                q = tail.target + row[0]
+                self._cycle_arm(q, self._arm_rows(q[None, :], row[1][None, :])[0])
+                continue
+            if tail is not None:
+                self._command_arm(tail.target, None)
+                tail = None
             self._command_arm(None, None)
             self._cycle()
+        if tail is not None:  # not run out: the servos stop the arm where it is
+            self._command_arm(self._q_ref, None)
 
     def run(self, motion: Any, timeout: float = 30.0) -> Any:
         """Step ``motion`` until it finishes; raise RobotError on a timeout."""

@@ -143,3 +143,15 @@ def test_speeds_and_accelerations_above_the_limits_are_refused(cell: Log) -> Non
         cell.move_linear(pose, 1.0, acceleration=1.5)
     with pytest.raises(RobotError, match=r"finger speed must be within \[0.02, 0.15\] m/s \(2F-85 data sheet\), got 0.3"):
         cell.grip(0.05, 20.0, speed=0.3)
+
+
+def test_settle_after_a_blended_move_runs_its_tail_out(cell: Log) -> None:
+    """A plan that stops right after a blended step: time passing brings the arm to rest on
+    that step's target, not abruptly where it handed over."""
+    a, via, b = corner(cell)
+    cell.run(cell.move_linear((*via, *DOWN), 1.0, zone=0.02))
+    assert np.linalg.norm(np.array(cell.tcp_pose()[:3]) - via) > 1e-3  # still short of the via point
+    cell.settle(0.5)
+    assert np.linalg.norm(np.array(cell.tcp_pose()[:3]) - via) < 5e-5
+    assert np.abs(cell.mjdata.qvel[cell._dadr]).max() < 1e-3
+    limits_kept(cell)

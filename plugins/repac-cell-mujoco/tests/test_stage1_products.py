@@ -139,7 +139,7 @@ def test_committed_plans_squeeze_once_and_stop_where_they_grip_or_place(data_dir
         steps = products.plan_data(data, name)["steps"]
         closes = [s for s in steps if s["skill"] == "grip" and s["parameters"]["action"] == "close"]
         assert len(closes) == len(products.parts(data, name))
-        for before, after in zip(steps, steps[1:]):
+        for before, after in zip(steps, steps[1:], strict=False):
             zone = before["parameters"].get("zone", 0.0)
             if after["skill"] == "grip" or before["id"].endswith(("_down", "_lower")):
                 assert zone == 0.0, before["id"]
