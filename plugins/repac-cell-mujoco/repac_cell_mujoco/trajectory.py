@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from ruckig import ControlInterface, InputParameter, Result, Ruckig, Trajectory
+from ruckig import ControlInterface, InputParameter, Result, Ruckig, RuckigError, Trajectory
 
 
 class JointPath:
@@ -107,6 +107,11 @@ class ProfileError(ValueError):
     """Ruckig could not compute a time scaling for the given state and limits."""
 
 
+MAX_DURATION = 120.0
+"""s: a move planned to take longer is refused (a tiny acceleration fraction, say), before its
+setpoints are tabulated."""
+
+
 @dataclass(frozen=True)
 class Limits:
     """Largest ds/dt, d2s/dt2 and d3s/dt3 a path may be run at."""
@@ -187,12 +192,16 @@ class Profile:
         trajectory = Trajectory(1)
         try:
             result = Ruckig(1).calculate(inp, trajectory)  # offline: no control cycle of its own (3 us to make)
-        except RuntimeError as e:  # ruckig raises on invalid input
-            raise ProfileError(f"ruckig: {e}") from e
+        except (RuckigError, RuntimeError) as e:  # ruckig raises on invalid input
+            raise ProfileError(f"ruckig: {str(e).strip()}") from e
         if result not in (Result.Working, Result.Finished):
             raise ProfileError(f"ruckig could not compute the profile ({result.name}) from s = {s0:.4f}, "
                                f"ds/dt = {v0:.4g}, d2s/dt2 = {a0:.4g} within ds/dt <= {limits.velocity:.4g}, "
                                f"d2s/dt2 <= {limits.acceleration:.4g}, d3s/dt3 <= {limits.jerk:.4g}")
+        if not trajectory.duration <= MAX_DURATION:
+            raise ProfileError(f"the profile would take {trajectory.duration:.4g} s (at most {MAX_DURATION:g} s) "
+                               f"within ds/dt <= {limits.velocity:.4g}, d2s/dt2 <= {limits.acceleration:.4g}, "
+                               f"d3s/dt3 <= {limits.jerk:.4g}")
         return cls._from_phases(trajectory.profiles[0][0], interface is ControlInterface.Position)
 
     @classmethod

@@ -155,3 +155,11 @@ def test_settle_after_a_blended_move_runs_its_tail_out(cell: Log) -> None:
     assert np.linalg.norm(np.array(cell.tcp_pose()[:3]) - via) < 5e-5
     assert np.abs(cell.mjdata.qvel[cell._dadr]).max() < 1e-3
     limits_kept(cell)
+
+
+def test_a_profile_ruckig_cannot_make_is_refused_before_moving(cell: Log) -> None:
+    pose = (*corner(cell)[1], *DOWN)
+    q, t = cell.joint_positions(), cell.time
+    with pytest.raises(RobotError, match=r"no time scaling for this move: the profile would take .* s \(at most 120 s\)"):
+        cell.move_linear(pose, 1.0, acceleration=1e-9)
+    assert cell.joint_positions() == q and cell.time == t
