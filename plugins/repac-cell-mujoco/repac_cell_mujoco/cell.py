@@ -3,7 +3,9 @@
 Control scheme: every arm joint has a PD position servo with velocity
 feed-forward (two MuJoCo actuators: ``kp (q_ref - q)`` and ``kv (qdot_ref -
 qdot)``), gravity is compensated (``gravcomp``), and the motor's reflected inertia
-is modelled as joint armature. Trajectories are generated here, evaluated at
+is modelled as joint armature. The motions add the torque their accelerations need
+to the position setpoint (``M qddot / kp``), so the arm tracks its jerk-limited
+profiles and stops without waiting long to settle. Trajectories are generated here, evaluated at
 every physics step and fed to the servos, so the arm is fully dynamic and every
 contact is physical. The gripper is one force-limited position actuator on the
 opening width of two coupled slide fingers.
