@@ -107,14 +107,15 @@ class MujocoCell:
         self.speed_limits = np.array([j.speed for j in joints])
         self.accel_limits = np.array([j.accel for j in joints])
         self.arm_kp = np.array([j.kp for j in joints])
-        self.jerk_limits = np.radians([float(j["jerk_deg"]) for j in arm["joints"]])
+        # jerk_deg per joint in cell.yaml; a data folder without it: full acceleration in 20 ms
+        self.jerk_limits = np.radians([float(j.get("jerk_deg", 50.0 * float(j["accel_deg"]))) for j in arm["joints"]])
         self.settle_tolerance = float(arm["settle_tolerance"])
         self.settle_speed = float(arm["settle_speed"])
         self.settle_timeout = float(arm["settle_timeout"])
         self.gripper_close_speed = float(grip["close_speed"])
         self.gripper_open_speed = float(grip["open_speed"])
-        self.gripper_speed_range = tuple(float(v) for v in grip["speed_range"])
-        self.gripper_contact_margin = float(grip["contact_margin"])
+        self.gripper_speed_range = tuple(float(v) for v in grip.get("speed_range", (0.02, 0.15)))  # 2F-85
+        self.gripper_contact_margin = float(grip.get("contact_margin", 0.002))
         self.gripper_kp = float(grip["kp"])
         self.gripper_stroke = float(grip["stroke"])
         self.force_range = tuple(grip["force_range"])
