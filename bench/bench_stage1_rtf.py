@@ -20,8 +20,9 @@ recorded series of 31 pairs the ratio of minima over any 7 consecutive pairs ran
 percentile), over 11 pairs 1.09-1.18x, over 21 pairs 1.12-1.14x. The median of the paired ratios and
 their range are printed beside it, to show the noise. The process is pinned to one CPU (see
 ``pin_to_one_cpu``); the main thread only waits while the controller thread runs the demo.
-Target: overhead <= 1.25x. ``--profile [N]`` first prints a cProfile of one demo run on the
-robot-controller thread (the N costliest functions by own time, 25 by default): where the time goes beside
+The same ratio by process CPU time is printed beside it (on a busy machine wall time counts
+what other processes take; CPU time mostly does not). Target: overhead <= 1.25x (on wall
+time). ``--profile [N]`` first prints a cProfile of one demo run on the robot-controller thread (the N costliest functions by own time, 25 by default): where the time goes beside
 ``mj_step``, for finding what to make cheaper.
 
     MUJOCO_GL=egl python bench/bench_stage1_rtf.py [--profile [N]]
@@ -65,14 +66,19 @@ class RecordingCell(MujocoCell):
         super()._step_physics(nstep)
 
 
+CPU: list[float] = []
+"""Process CPU seconds of the last demo_run / replay (the main thread only waits meanwhile)."""
+
+
 def demo_run(manager: SkillsManager, stage, cls=MujocoCell) -> tuple[float, float, MujocoCell]:
     """Simulated and wall seconds of one demo run on a fresh cell."""
     cell = cls({"data_dir": str(stage.data.folder)})
     app = Application(manager=manager, robot=cell)
     try:
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         rows = run_products(app, cell, stage)
         wall = time.perf_counter() - start
+        CPU[:] = [time.process_time() - cpu]
     finally:
         app.close()
     if not all(r.ok for r in rows):
@@ -84,12 +90,13 @@ def replay(stage, log, step: bool) -> float:
     """Wall seconds to feed the recorded commands (and step the physics if ``step``)."""
     cell = MujocoCell({"data_dir": str(stage.data.folder)})
     m, d, grip = cell.model, cell.mjdata, cell._act_grip
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     for ctrl, force, nstep in log:
         d.ctrl[:] = ctrl
         m.actuator_forcerange[grip][0], m.actuator_forcerange[grip][1] = -force, force
         if step:
             mujoco.mj_step(m, d, nstep)
+    CPU[:] = [time.process_time() - cpu]
     return time.perf_counter() - start
 
 
@@ -148,12 +155,15 @@ def main() -> None:
     steps = sum(n for _, _, n in log)
     step_s = recorded.timestep
     # Interleaved, so that a slow spell of a shared machine hits both sides alike.
-    walls, raws, copies, rests = [], [], [], []
+    walls, raws, copies, rests, cpus = [], [], [], [], {"demo": [], "raw": [], "copy": []}
     for _ in range(REPEAT):
         sim, wall, _ = demo_run(manager, stage)
         walls.append(wall)
+        cpus["demo"] += CPU
         raws.append(replay(stage, log, True))
+        cpus["raw"] += CPU
         copies.append(replay(stage, log, False))
+        cpus["copy"] += CPU
         rests.append(at_rest(stage, steps))
     wall, raw, copying, rest = min(walls), min(raws), min(copies), min(rests)
     raw_net = raw - copying
@@ -171,6 +181,9 @@ def main() -> None:
     print(f"  overhead = raw RTF / demo RTF          {overhead:.2f}x  (target <= {TARGET}x); "
           f"median of the {REPEAT} paired ratios {paired[REPEAT // 2]:.2f}x, "
           f"range {paired[0]:.2f}-{paired[-1]:.2f}x")
+    cpu_overhead = min(cpus["demo"]) / (min(cpus["raw"]) - min(cpus["copy"]))
+    print(f"  the same by process CPU time           {cpu_overhead:.2f}x  (best of {REPEAT} each; CPU time leaves "
+          "out the time other processes of a busy machine take, wall time does not)")
     print(verdict(overhead <= TARGET, f"stage-1 demo overhead over raw mj_step {overhead:.2f}x (target <= {TARGET}x)"))
 
 
