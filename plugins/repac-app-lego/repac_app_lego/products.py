@@ -6,12 +6,17 @@ data (``products.yaml``, ``layout.yaml``, ``bricks.yaml``, ``cell.yaml``) by
 test checks that they equal what this module makes.
 
 A plan aims at where it *expects* each brick: the nominal pose in its tray
-compartment. Parallel jaws centre a brick only across their closing direction
-(and in yaw), so each pick squeezes twice: first turned 90 degrees from the
-grasp (along a 2x4's length), which removes the offset along the grasp jaws'
-width and the yaw error, then the real grasp across the brick, which removes the
-rest. That makes a pick robust to a brick lying up to 5 mm and 10 degrees off
-(``centring_opening`` in ``bricks.yaml`` is sized for it).
+compartment, where the cell puts it. That pose is known to within the gripper's
+tolerance, so each pick is one aimed squeeze (the fingers travel fast to just
+before the brick and squeeze gently). Where a brick's pose is uncertain (the
+grasp benchmark moves every brick up to 5 mm and 10 degrees off),
+``plan_data(..., centring=True)`` makes the plans squeeze twice: first turned 90
+degrees from the grasp (along a 2x4's length), which removes the offset along the
+grasp jaws' width and the yaw error, then the real grasp across the brick, which
+removes the rest (``centring_opening`` in ``bricks.yaml`` is sized for it).
+
+Moves with an empty or a held brick blend through their via points (``zone``);
+every move that ends at a grasp or a place stops there.
 
 MuJoCo is not needed here: the poses come from the data alone.
 """
@@ -38,11 +43,13 @@ PLANS_FOLDER = "products"
 
 APPROACH = 0.05  # m above grasp and place poses for the joint-interpolated moves
 TURN_LIFT = 0.012  # m: pads' lower edge clear of the brick top while the wrist turns 90 deg
-FREE_SPEED = 1.0  # m/s, TCP speed of moves with an empty gripper
-CARRY_SPEED = 0.5  # m/s, carrying a brick (the cell measured <= 0.3 mm creep at 0.5 m/s)
-DOWN_SPEED = 0.1  # m/s, straight down to grasp or place
-UP_SPEED = 0.2  # m/s, straight up after grasp or release
-FORCE = 20.0  # N
+FREE_SPEED = 1.0  # m/s, TCP speed of moves with an empty gripper (the cell's limit)
+CARRY_SPEED = 0.5  # m/s, carrying a brick: the friction creep grows with it (1 m/s: placements up to 0.6 mm)
+DOWN_SPEED = 0.5  # m/s, straight down to grasp or place (a jerk-limited stop on the pose)
+UP_SPEED = 1.0  # m/s, straight up after grasp or release
+ZONE = 0.02  # m, blend radius of the moves that need not stop (at most half of APPROACH)
+FINGER_SPEED = 0.15  # m/s per finger, the 2F-85's fastest: travel before the squeeze, and opening
+FORCE = 20.0  # N, the 2F-85's least (data sheet 20-235 N)
 
 # The header names the module's old home: kept so the committed plans stay byte-identical while
 # other branches regenerate them; change both together (python -m repac_app_lego.products).
@@ -156,8 +163,11 @@ def _clean(values: Any) -> list[float]:
     return [round(float(v), 6) + 0.0 for v in values]
 
 
-def plan_data(data: CellData, product: str) -> dict[str, Any]:
-    """The product's stage-1 action plan as plan data (what the YAML file holds)."""
+def plan_data(data: CellData, product: str, centring: bool = False) -> dict[str, Any]:
+    """The product's stage-1 action plan as plan data (what the YAML file holds).
+
+    ``centring``: squeeze every brick twice, for bricks whose pose is uncertain.
+    """
     spec = data.products["products"][product]
     pad = float(data.cell["gripper"]["pad"]["half_height"])
     home = _clean(math.radians(v) for v in data.cell["arm"]["home_deg"])
@@ -166,14 +176,15 @@ def plan_data(data: CellData, product: str) -> dict[str, Any]:
         {"id": "home", "skill": "move_joints", "parameters": {"joints": home, "velocity": 1.0},
          "description": "start at home"}]
     reference: Pose | None = None
+    fingers = float(data.cell["gripper"]["stroke"])  # the opening the plan left the fingers at
     for part in all_parts:
         brick = data.bricks["types"][part.brick_type]
         half = data.brick_types[part.brick_type].half_size
         grasp = grasp_pose(part.expected, half, pad, reference)
-        centre = _turned(grasp, math.pi / 2)
         place = place_pose(part.target, half, pad, grasp)
         reference = place
-        opening, release = float(brick["centring_opening"]), float(brick["grip_opening"])
+        release = float(brick["grip_opening"])
+        across = round(2 * min(half[0], half[1]), 6)
         tag = f"brick {part.index + 1}/{len(all_parts)} ({part.colour} {part.brick_type}, {part.compartment})"
 
         def step(name: str, skill: str, what: str, _tag: str = tag, _index: int = part.index,
@@ -181,27 +192,45 @@ def plan_data(data: CellData, product: str) -> dict[str, Any]:
             steps.append({"id": f"b{_index + 1}_{name}", "skill": skill, "parameters": parameters,
                           "description": f"{_tag}: {what}"})
 
-        def move(name: str, skill: str, pose: Pose, speed: float, what: str) -> None:
-            step(name, skill, what, pose=_clean(pose), velocity=speed)
+        def move(name: str, skill: str, pose: Pose, speed: float, what: str, zone: float = 0.0) -> None:
+            extra = {"zone": zone} if zone else {}
+            step(name, skill, what, pose=_clean(pose), velocity=speed, **extra)
 
-        step("open", "grip", "open for the centring squeeze", action="open", width=opening, force=FORCE)
-        move("over_centre", "move_to_pose", above(centre, APPROACH), FREE_SPEED,
-             "above the expected pose, turned 90 deg")
-        move("down_centre", "move_linear", centre, DOWN_SPEED, "down around the brick")
-        step("centre", "grip", "squeeze: centres it along the grasp jaws and removes yaw",
-             action="close", width=0.0, force=FORCE, expect_object=True)
-        step("let_go", "grip", "let go", action="open", width=opening, force=FORCE)
-        move("up_centre", "move_linear", above(centre, TURN_LIFT), UP_SPEED, "up, clear of the brick")
-        # joint-interpolated: turning the tool about its own (vertical) axis is axis 6 alone
-        move("turn", "move_to_pose", above(grasp, TURN_LIFT), FREE_SPEED, "turn the jaws 90 deg")
-        move("down", "move_linear", grasp, DOWN_SPEED, "down to the grasp")
-        step("grasp", "grip", "grasp: centres it across", action="close", width=0.0, force=FORCE,
-             expect_object=True)
-        move("lift", "move_linear", above(grasp, APPROACH), UP_SPEED, "lift")
-        move("carry", "move_to_pose", above(place, APPROACH), CARRY_SPEED, "carry above the target")
+        if centring:
+            opening = float(brick["centring_opening"])
+            centre = _turned(grasp, math.pi / 2)
+            step("open", "grip", "open for the centring squeeze", action="open", width=opening, force=FORCE,
+                 speed=FINGER_SPEED)
+            move("over_centre", "move_to_pose", above(centre, APPROACH), FREE_SPEED,
+                 "above the expected pose, turned 90 deg", ZONE)
+            move("down_centre", "move_linear", centre, DOWN_SPEED, "down around the brick")
+            step("centre", "grip", "squeeze: centres it along the grasp jaws and removes yaw",
+                 action="close", width=0.0, force=FORCE, expect_object=True)
+            # let go at the cell's default opening speed: at full speed the pads tug the brick off centre
+            step("let_go", "grip", "let go", action="open", width=opening, force=FORCE)
+            move("up_centre", "move_linear", above(centre, TURN_LIFT), UP_SPEED, "up, clear of the brick")
+            # joint-interpolated: turning the tool about its own (vertical) axis is axis 6 alone
+            move("turn", "move_to_pose", above(grasp, TURN_LIFT), FREE_SPEED, "turn the jaws 90 deg")
+            move("down", "move_linear", grasp, DOWN_SPEED, "down to the grasp")
+            what = "grasp: centres it across"
+        else:
+            if abs(fingers - release) > 1e-6:
+                step("open", "grip", "open to approach", action="open", width=release, force=FORCE,
+                     speed=FINGER_SPEED)
+            move("over", "move_to_pose", above(grasp, APPROACH), FREE_SPEED, "above the brick's pose", ZONE)
+            move("down", "move_linear", grasp, DOWN_SPEED, "down to the grasp")
+            what = "grasp: one aimed squeeze"
+        # Fast finger travel only where the brick is where the plan expects it: after the centring
+        # squeeze it may still lie up to 5 mm off across the jaws, and a pad meeting it at full
+        # speed knocks it away; the whole close then runs at the gentle squeeze speed.
+        fast = {} if centring else {"speed": FINGER_SPEED, "object_width": across}
+        step("grasp", "grip", what, action="close", width=0.0, force=FORCE, expect_object=True, **fast)
+        move("lift", "move_linear", above(grasp, APPROACH), UP_SPEED, "lift", ZONE)
+        move("carry", "move_to_pose", above(place, APPROACH), CARRY_SPEED, "carry above the target", ZONE)
         move("lower", "move_linear", place, DOWN_SPEED, "lower onto the target")
-        step("release", "grip", "release", action="open", width=release, force=FORCE)
-        move("retreat", "move_linear", above(place, APPROACH), UP_SPEED, "retreat")
+        step("release", "grip", "release", action="open", width=release, force=FORCE, speed=FINGER_SPEED)
+        fingers = release
+        move("retreat", "move_linear", above(place, APPROACH), UP_SPEED, "retreat", ZONE)
     steps.append({"id": "home_end", "skill": "move_joints", "parameters": {"joints": home, "velocity": 1.0},
                   "description": "back home"})
     what = str(spec.get("description", product)).rstrip(".")
