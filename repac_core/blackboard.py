@@ -4,9 +4,15 @@ Objects have an id, a type and parameters (pose, brick type, colour, state...).
 Skills read them at STARTING and write them at COMPLETING; other parts (the
 knowledge base, notebook views) subscribe to the changes. Every write is a
 transaction: all of its changes apply or none do, and subscribers hear of them
-once, after they apply. With a store attached (:meth:`Blackboard.open`) every
-transaction is also written through to a SQLite file, so nothing committed is
-lost when the process dies.
+once, after they apply. A refused transaction (an unknown object, a value that
+is not JSON data, a failed write, any exception in the ``with`` block) changes
+nothing and leaves the board usable at once.
+
+With a file attached (:meth:`Blackboard.open`) every transaction is also written
+through to a SQLite file, so nothing committed is lost when the process dies.
+One board writes a file at a time, across processes: a second gets
+:class:`~repac_core.errors.BoardInUseError` naming the holder's pid (see
+:mod:`repac_core.board_lock`); snapshots (:meth:`Blackboard.load`) read beside it.
 """
 
 from __future__ import annotations
@@ -20,6 +26,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
+from .blackboard_store import SqliteStore, read_board
 from .errors import BlackboardError, UnknownObjectError
 
 
@@ -164,7 +171,9 @@ class Blackboard:
     """Objects by id, with a type index, transactions and change notifications.
 
     Thread-safe: one lock guards the objects; subscribers are called after the
-    lock is released, in commit order.
+    lock is released, in commit order, on the committing thread. A subscriber
+    that raises does not undo the commit (it applied): the error reaches the
+    committer and the other subscribers are skipped for that commit.
     """
 
     def __init__(self) -> None:
@@ -172,8 +181,8 @@ class Blackboard:
         self._by_type: dict[str, dict[str, None]] = {}
         self._subscribers: list[Subscriber] = []
         self._lock = threading.RLock()
-        self._notify = threading.Lock()
-        self._store: Any = None
+        self._notify = threading.RLock()  # re-entrant: a subscriber may write to the board
+        self._store: SqliteStore | None = None
 
     # -- reading -----------------------------------------------------------------
     def __len__(self) -> int:
@@ -244,8 +253,8 @@ class Blackboard:
                 tx.remove(object_id)
 
     def _apply(self, changes: list[Change]) -> None:
-        if self._store is not None:
-            self._store.write(changes)  # raises before anything changes in memory
+        if self._store is not None:  # raises before anything changes in memory
+            self._store.write([(c.kind.value, c.id, c.object.type, c.encoded) for c in changes])
         for change in changes:
             if change.after is None:
                 del self._objects[change.id]
@@ -262,46 +271,59 @@ class Blackboard:
 
     # -- persistence -------------------------------------------------------------------
     @classmethod
-    def open(cls, path: str | Path) -> Blackboard:
+    def open(cls, path: str | Path, busy_timeout: float = 5.0) -> Blackboard:
         """A blackboard backed by the SQLite file ``path``: loaded from it if it exists,
-        and every later transaction written through to it."""
-        from .blackboard_store import SqliteStore
+        and every later transaction written through to it until :meth:`close`.
 
+        Refuses a file that is not a sound repac blackboard (:class:`BoardFileError`,
+        the file untouched) and a file another board writes (:class:`BoardInUseError`
+        with its pid). ``busy_timeout``: seconds a write waits for SQLite's lock.
+        """
         board = cls()
-        store = SqliteStore(Path(path))
-        for obj in store.read():
-            board._objects[obj.id] = obj
-            board._by_type.setdefault(obj.type, {})[obj.id] = None
+        store = SqliteStore(Path(path), busy_timeout)
+        board._fill(store.loaded)
+        store.loaded = []
         board._store = store
         return board
+
+    def _fill(self, rows: list[tuple[str, str, dict[str, Any]]]) -> None:
+        for object_id, object_type, parameters in rows:
+            self._objects[object_id] = _make(object_id, object_type, parameters)
+            self._by_type.setdefault(object_type, {})[object_id] = None
 
     @property
     def path(self) -> Path | None:
         return self._store.path if self._store is not None else None
 
     def save(self, path: str | Path) -> None:
-        """Write a snapshot to the SQLite file ``path``, replacing what it held, atomically."""
-        from .blackboard_store import SqliteStore
+        """Write a snapshot to the blackboard file ``path``, replacing what it held, atomically.
 
+        A file that is not a blackboard, or one another board writes, is refused.
+        """
+        path = Path(path)
         with self._lock:
-            objects = list(self._objects.values())
-        SqliteStore(Path(path)).replace(objects)
+            rows = [(o.id, o.type, _encode(o._values)) for o in self._objects.values()]
+        own = self._store is not None and path.exists() and path.samefile(self._store.path)
+        store = self._store if own else SqliteStore(path)
+        try:
+            store.replace(rows)  # type: ignore[union-attr]
+        finally:
+            if not own:
+                store.close()  # type: ignore[union-attr]
 
     @classmethod
     def load(cls, path: str | Path) -> Blackboard:
-        """A blackboard holding a snapshot read from ``path`` (not written through)."""
-        from .blackboard_store import SqliteStore
-
+        """A blackboard holding a snapshot read from ``path`` (read-only: not written through,
+        and allowed while another process writes the file)."""
         path = Path(path)
         if not path.exists():
             raise BlackboardError(f"{path}: no blackboard file")
         board = cls()
-        with board.transaction() as tx:
-            for obj in SqliteStore(path).read():
-                tx.add(obj.id, obj.type, **obj.parameters)
+        board._fill(read_board(path)[1])
         return board
 
     def close(self) -> None:
+        """Detach the file (the board stays usable in memory) and give up its lock."""
         if self._store is not None:
             self._store.close()
             self._store = None
@@ -338,18 +360,17 @@ class _Commit:
 
     def __exit__(self, kind: Any, error: Any, traceback: Any) -> None:
         board = self.board
-        changes: list[Change] = []
         try:
-            if kind is None:
-                changes = self.tx.changes()
-                if changes:
-                    board._apply(changes)
-        finally:
-            board._notify.acquire()  # keep notification order = commit order
-            board._lock.release()
-        try:
+            changes = self.tx.changes() if kind is None else []
             if changes:
-                for subscriber in list(board._subscribers):
-                    subscriber(changes)
+                board._apply(changes)
+        except BaseException:
+            board._lock.release()  # refused: nothing applied, nobody told, every lock free
+            raise
+        board._notify.acquire()  # taken before the board lock is let go: notification order = commit order
+        board._lock.release()
+        try:
+            for subscriber in list(board._subscribers) if changes else ():
+                subscriber(changes)
         finally:
             board._notify.release()

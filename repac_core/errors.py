@@ -87,6 +87,24 @@ class UnknownObjectError(BlackboardError):
         super().__init__(f"unknown object {object_id!r} (on the blackboard: {hint or 'none'})")
 
 
+class BoardFileError(BlackboardError):
+    """A file is not a usable repac blackboard (empty, foreign, damaged, newer schema); it was left as it was."""
+
+    def __init__(self, path: object, problem: str) -> None:
+        self.path, self.problem = path, problem
+        super().__init__(f"{path}: not a repac blackboard file: {problem} (the file was not changed)")
+
+
+class BoardInUseError(BlackboardError):
+    """Another process (or another board of this one) already writes this blackboard file."""
+
+    def __init__(self, path: object, pid: int | None) -> None:
+        self.path, self.pid = path, pid
+        holder = f"process {pid}" if pid else "another process"
+        super().__init__(f"{path}: the blackboard is in use by {holder}; one writer per file: "
+                         f"stop that one first, or read a snapshot (Blackboard.load, repac board backup)")
+
+
 class PlanningError(RepacError):
     """Stage 3: a domain, mission or planner problem; the message names what is wrong."""
 

@@ -87,10 +87,12 @@ def test_a_file_backed_board_writes_through_and_continues_where_it_stopped(tmp_p
     board.update("brick1", assembled=True)
     board.add("brick2", "brick")
     board.remove("brick2")
-    # no save, no close: what was committed is on disk
+    # no save, no close: what was committed is on disk (a snapshot reads beside the writer)
+    expected = [{"id": "brick1", "type": "brick", "parameters": {"pose": [0, 0, 0, 1, 0, 0, 0], "assembled": True}}]
+    assert [o.to_dict() for o in Blackboard.load(path)] == expected
+    board.close()
     again = Blackboard.open(path)
-    assert [o.to_dict() for o in again] == [{"id": "brick1", "type": "brick",
-                                             "parameters": {"pose": [0, 0, 0, 1, 0, 0, 0], "assembled": True}}]
+    assert [o.to_dict() for o in again] == expected
     again.update("brick1", assembled=False)
     assert Blackboard.load(path).get("brick1")["assembled"] is False
 
@@ -121,7 +123,7 @@ def test_files_that_are_not_blackboards_are_refused_by_name(tmp_path):
     other = tmp_path / "other.sqlite"
     with sqlite3.connect(other) as db:
         db.execute("CREATE TABLE invoices (id INTEGER)")
-    with pytest.raises(BlackboardError, match=r"other.sqlite: an SQLite file, but not a repac blackboard \(tables: invoices\)"):
+    with pytest.raises(BlackboardError, match=r"other.sqlite: not a repac blackboard file: an SQLite database of other tables \(invoices\)"):
         Blackboard.open(other)
     with pytest.raises(BlackboardError, match="missing.sqlite: no blackboard file"):
         Blackboard.load(tmp_path / "missing.sqlite")
