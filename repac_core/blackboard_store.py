@@ -271,3 +271,35 @@ class SqliteStore:
             db, self._db = self._db, None
             db.close()
         self._file_lock.release()
+
+
+def backup_board(source: Path, dest: Path) -> BoardInfo:
+    """Copy the blackboard file ``source`` to the new file ``dest`` through SQLite's backup API.
+
+    A copy of the main file alone misses what the WAL holds (every transaction since
+    the last checkpoint): the backup reads through SQLite, so it has everything
+    committed, and one read transaction makes it one consistent state, even while
+    another process writes. Allowed beside the writer; ``dest`` must not exist.
+    Returns what the copy holds, checked.
+    """
+    read_board(source)  # refuses a file that is not a sound board, before copying anything
+    if dest.exists() or dest.is_symlink():
+        raise BlackboardError(f"{dest}: already exists; a backup never replaces a file")
+    if not dest.parent.is_dir():
+        raise BlackboardError(f"{dest}: folder {dest.parent} does not exist")
+    partial = dest.with_name(f".{dest.name}.{os.getpid()}.new")
+    try:
+        reader, writer = _connect_read_only(source), sqlite3.connect(partial)
+        try:
+            reader.backup(writer)
+        except sqlite3.Error as error:
+            raise BlackboardError(f"{source}: backup to {dest} failed ({error})") from error
+        finally:
+            writer.close()
+            reader.close()
+        info, _ = read_board(partial)
+        os.link(partial, dest)
+    finally:
+        for suffix in ("", "-wal", "-shm", "-journal"):
+            partial.with_name(partial.name + suffix).unlink(missing_ok=True)
+    return BoardInfo(dest, info.schema, info.objects, dest.stat().st_size)

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from .app import Application
+from .board_cli import add_board_commands
 from .config import load_config
 from .errors import RepacError
 from .manager import SkillsManager
@@ -190,6 +191,7 @@ def build_parser(manager: SkillsManager) -> argparse.ArgumentParser:
     check.set_defaults(handler=_domain_check)
 
     _add_market_commands(commands)
+    add_board_commands(commands)
 
     def register(name: str, help: str, configure: Callable[[argparse.ArgumentParser], Any],
                  handler: Handler) -> None:
