@@ -303,3 +303,17 @@ def backup_board(source: Path, dest: Path) -> BoardInfo:
         for suffix in ("", "-wal", "-shm", "-journal"):
             partial.with_name(partial.name + suffix).unlink(missing_ok=True)
     return BoardInfo(dest, info.schema, info.objects, dest.stat().st_size)
+
+
+def remove_board(path: Path) -> None:
+    """Delete the blackboard file ``path`` and SQLite's files beside it (a fresh start).
+
+    Refused with :class:`~repac_core.errors.BoardInUseError` while a board writes the
+    file: deleting it under a running writer would lose everything it writes after.
+    """
+    lock = BoardLock(path)
+    try:
+        for suffix in ("", "-wal", "-shm", "-journal"):
+            path.with_name(path.name + suffix).unlink(missing_ok=True)
+    finally:
+        lock.release()

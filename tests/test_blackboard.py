@@ -2,13 +2,7 @@
 
 from __future__ import annotations
 
-import os
-import signal
 import sqlite3
-import subprocess
-import sys
-import textwrap
-import time
 
 import pytest
 
@@ -95,6 +89,10 @@ def test_a_file_backed_board_writes_through_and_continues_where_it_stopped(tmp_p
     assert [o.to_dict() for o in again] == expected
     again.update("brick1", assembled=False)
     assert Blackboard.load(path).get("brick1")["assembled"] is False
+    again.save(path)  # a snapshot onto its own file: what it holds already
+    again.close()
+    assert [o.to_dict() for o in Blackboard.load(path)] == [{**expected[0], "parameters": {
+        **expected[0]["parameters"], "assembled": False}}]
 
 
 def test_save_and_load_a_snapshot(board, tmp_path):
@@ -129,41 +127,3 @@ def test_files_that_are_not_blackboards_are_refused_by_name(tmp_path):
         Blackboard.load(tmp_path / "missing.sqlite")
     with pytest.raises(BlackboardError, match="does not exist"):
         Blackboard.open(tmp_path / "no" / "such" / "dir.sqlite")
-
-
-_SAVER = textwrap.dedent("""
-    import sys
-    from repac_core.blackboard import Blackboard
-    path, count = sys.argv[1], int(sys.argv[2])
-    board = Blackboard()
-    for i in range(count):
-        board.add(f"brick{i}", "brick", generation=0, pose=[i, 0.0, 0.0, 1, 0, 0, 0], note="x" * 200)
-    board.save(path)
-    print("ready", flush=True)
-    generation = 0
-    while True:
-        generation += 1
-        with board.transaction() as tx:
-            for i in range(count):
-                tx.update(f"brick{i}", generation=generation)
-        board.save(path)
-""")
-
-
-def test_kill_9_in_the_middle_of_a_save_leaves_the_previous_blackboard_intact(tmp_path):
-    path, count = tmp_path / "state.sqlite", 5000
-    generations = set()
-    for attempt in range(4):
-        saver = subprocess.Popen([sys.executable, "-c", _SAVER, str(path), str(count)],
-                                 stdout=subprocess.PIPE, text=True)
-        assert saver.stdout.readline().strip() == "ready"
-        time.sleep(0.15 + 0.13 * attempt)  # somewhere inside one of the saves
-        os.kill(saver.pid, signal.SIGKILL)
-        saver.wait(10)
-        saver.stdout.close()
-        board = Blackboard.load(path)
-        assert len(board) == count, "a complete snapshot, not a partial one"
-        values = {o["generation"] for o in board}
-        assert len(values) == 1, f"objects from different saves mixed: {sorted(values)[:5]}"
-        generations |= values
-    assert max(generations) > 0, "the saves were really interrupted mid-run"

@@ -30,6 +30,7 @@ from typing import Any
 
 from repac_core import RepacError
 from repac_core.app import Application
+from repac_core.blackboard_store import remove_board
 from repac_core.config import parse_config
 from repac_core.plan import ActionPlan, load_plan
 from repac_core.task import Progress, TaskStatus
@@ -269,11 +270,9 @@ def format_table(runs: Sequence[ProductRun]) -> str:
 
 
 def remove_state(path: Path) -> None:
-    """Delete a blackboard's SQLite file with its journal files (a fresh start)."""
-    for suffix in ("", "-wal", "-shm", "-journal"):
-        candidate = path.with_name(path.name + suffix)
-        if candidate.exists():
-            candidate.unlink()
+    """Delete a blackboard's SQLite file with its journal files (a fresh start); refused while
+    another run writes it (:class:`~repac_core.errors.BoardInUseError`)."""
+    remove_board(path)
 
 
 def make_application(manager: Any, state: str | Path, data: Stage2Data) -> tuple[Application, Any]:
