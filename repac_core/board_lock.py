@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import fcntl
 import os
+import time
 from pathlib import Path
 
 from .errors import BoardInUseError
@@ -49,7 +50,10 @@ class BoardLock:
         """Give the file up (the lock file stays, empty of meaning until the next lock)."""
         if self._fd is not None:
             fd, self._fd = self._fd, None
-            os.close(fd)  # closing the descriptor releases the flock
+            try:
+                os.ftruncate(fd, 0)  # still locked: the next comer never reads a pid that let go
+            finally:
+                os.close(fd)  # closing the descriptor releases the flock
 
     __del__ = release  # a board dropped without close() does not keep its file for ever
 
@@ -71,5 +75,24 @@ def holder(board: Path) -> int | None:
 
 
 def _pid_in(fd: int) -> int | None:
-    text = os.pread(fd, 32, 0).decode("ascii", "replace").strip()
-    return int(text) if text.isdigit() else None
+    """The live holder's pid in the lock file, waiting a moment for one that has just locked.
+
+    Between its ``flock`` and its ``write`` a new holder's file is empty, or names a
+    killed one (a clean release empties it); so a missing or dead pid is read again.
+    """
+    for _ in range(50):
+        text = os.pread(fd, 32, 0).decode("ascii", "replace").strip()
+        if text.isdigit() and _alive(int(text)):
+            return int(text)
+        time.sleep(0.01)
+    return None
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
