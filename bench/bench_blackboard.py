@@ -8,7 +8,12 @@ Measured in one run:
   update) vs raw sqlite3 ``UPDATE`` + ``COMMIT`` on the same kind of file (WAL,
   synchronous=NORMAL, JSON parameters), and an in-memory board update vs a plain dict
   assignment (for information: the board copies, freezes and checks every value);
-- save and load of 10,000 objects.
+- save and load of 10,000 objects, and (for information) opening the file for
+  writing: checked read-only first (integrity, schema, every row's checksum),
+  locked for this process, read again.
+
+The durable update includes what the file's safety costs per write: the row's
+CRC-32 (the single-writer lock is taken once, at open, not per update).
 
 Targets: queries and durable updates within 2x of their raw baselines; save + load
 under 1 s.
@@ -122,6 +127,11 @@ def main() -> None:
     assert len(loaded) == N
     print(f"  save {saved * 1e3:.0f} ms + load {load_time * 1e3:.0f} ms = {(saved + load_time) * 1e3:.0f} ms "
           f"for {N} objects (target < 1000 ms)")
+    start = time.perf_counter()
+    Blackboard.open(tmp / "snapshot.sqlite").close()
+    print(f"  open for writing (checked, locked, read) {(time.perf_counter() - start) * 1e3:.0f} ms "
+          f"for {N} objects (info; load reads it once: {load_time * 1e3:.0f} ms)")
+    durable.close()
 
     for name, ratio in results.items():
         print(verdict(ratio <= 2.0, f"{name} within 2x ({ratio:.2f}x)"))

@@ -311,6 +311,8 @@ def remove_board(path: Path) -> None:
     Refused with :class:`~repac_core.errors.BoardInUseError` while a board writes the
     file: deleting it under a running writer would lose everything it writes after.
     """
+    if not path.parent.is_dir():
+        return
     lock = BoardLock(path)
     try:
         for suffix in ("", "-wal", "-shm", "-journal"):

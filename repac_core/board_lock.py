@@ -18,7 +18,7 @@ import os
 import time
 from pathlib import Path
 
-from .errors import BoardInUseError
+from .errors import BlackboardError, BoardInUseError
 
 
 def lock_path(board: Path) -> Path:
@@ -32,7 +32,11 @@ class BoardLock:
     def __init__(self, board: Path) -> None:
         self.board, self.path = board, lock_path(board)
         self._fd: int | None = None
-        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as error:
+            raise BlackboardError(f"{board}: cannot make its lock file {self.path.name} ({error.strerror}); "
+                                  f"a blackboard is written only where its lock can be") from error
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
