@@ -303,13 +303,14 @@ class Blackboard:
         path = Path(path)
         with self._lock:
             rows = [(o.id, o.type, _encode(o._values)) for o in self._objects.values()]
-        own = self._store is not None and path.exists() and path.samefile(self._store.path)
-        store = self._store if own else SqliteStore(path)
+        if self._store is not None and path.exists() and path.samefile(self._store.path):
+            self._store.replace(rows)  # its own file: this board holds the lock already
+            return
+        store = SqliteStore(path)
         try:
-            store.replace(rows)  # type: ignore[union-attr]
+            store.replace(rows)
         finally:
-            if not own:
-                store.close()  # type: ignore[union-attr]
+            store.close()
 
     @classmethod
     def load(cls, path: str | Path) -> Blackboard:
