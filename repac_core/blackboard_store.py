@@ -136,6 +136,8 @@ def _verified(db: sqlite3.Connection, path: Path, integrity: bool) -> tuple[int,
         rows = db.execute(f"SELECT id, type, parameters, seq, {crc} FROM objects ORDER BY seq").fetchall()
     except sqlite3.DatabaseError as error:
         raise BoardFileError(path, f"damaged ({error})") from error
+    except UnicodeDecodeError as error:
+        raise BoardFileError(path, f"damaged: text that is not UTF-8 ({error.reason})") from error
     return schema, [_checked(path, schema, *row) for row in rows]
 
 

@@ -91,6 +91,8 @@ class BoardFileError(BlackboardError):
     """A file is not a usable repac blackboard (empty, foreign, damaged, newer schema); it was left as it was."""
 
     def __init__(self, path: object, problem: str) -> None:
+        # one printable line: SQLite's messages quote bytes of the damaged file
+        problem = "".join(c if c.isprintable() else "?" for c in " ".join(problem.split()))
         self.path, self.problem = path, problem
         super().__init__(f"{path}: not a repac blackboard file: {problem} (the file was not changed)")
 

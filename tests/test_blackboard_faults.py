@@ -300,11 +300,12 @@ def _corrupt(data: bytes, rng: random.Random) -> bytes:
     return bytes(data)
 
 
-def test_30_random_corruptions_each_get_one_message_or_change_nothing(tmp_path):
+@pytest.mark.parametrize("seed", [11, 3, 125])
+def test_30_random_corruptions_each_get_one_message_or_change_nothing(tmp_path, seed):
     good = tmp_path / "good.sqlite"
     snapshot = _good_board(good)
     original = good.read_bytes()
-    rng = random.Random(11)
+    rng = random.Random(seed)
     refused = 0
     for attempt in range(30):
         path = tmp_path / f"corrupt{attempt}.sqlite"
@@ -316,6 +317,7 @@ def test_30_random_corruptions_each_get_one_message_or_change_nothing(tmp_path):
                 board = use(path)
             except BoardFileError as error:
                 assert str(error).startswith(f"{path}: not a repac blackboard file: "), error
+                assert str(error).isprintable(), f"attempt {attempt}: not one printable line: {error!r}"
                 outcomes.append("refused")
             else:  # the damage fell where nothing lives (free space in a page): the same board
                 assert board.to_json() == snapshot, f"attempt {attempt}: a silently different board"
