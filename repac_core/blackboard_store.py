@@ -80,16 +80,22 @@ def read_board(path: Path) -> tuple[BoardInfo, list[tuple[str, str, dict[str, An
 
     Raises :class:`BoardFileError` naming the file and what is wrong.
     """
+    schema, stored = _read(path, full=True)
+    info = BoardInfo(path, schema, len(stored), path.stat().st_size)
+    return info, [(s.id, s.type, s.parameters) for s in stored]
+
+
+def _read(path: Path, full: bool) -> tuple[int, list[_Stored]]:
+    """Through a read-only connection: the header, the tables and the schema version; and
+    if ``full``, SQLite's integrity check and every row (checksum, JSON)."""
     problem = _header_problem(path)
     if problem:
         raise BoardFileError(path, problem)
     db = _connect_read_only(path)
     try:
-        schema, stored = _verified(db, path, integrity=True)
+        return _verified(db, path, full)
     finally:
         db.close()
-    info = BoardInfo(path, schema, len(stored), path.stat().st_size)
-    return info, [(s.id, s.type, s.parameters) for s in stored]
 
 
 def _header_problem(path: Path) -> str | None:
@@ -116,10 +122,10 @@ def _connect_read_only(path: Path) -> sqlite3.Connection:
         raise BoardFileError(path, f"cannot open it ({error})") from error
 
 
-def _verified(db: sqlite3.Connection, path: Path, integrity: bool) -> tuple[int, list[_Stored]]:
-    """The schema version and the rows of a board file, every check passed."""
+def _verified(db: sqlite3.Connection, path: Path, full: bool) -> tuple[int, list[_Stored]]:
+    """The schema version and (if ``full``) the rows of a board file, every check passed."""
     try:
-        if integrity:
+        if full:
             result = [row[0] for row in db.execute("PRAGMA integrity_check(5)")]
             if result != ["ok"]:
                 raise BoardFileError(path, "damaged: " + "; ".join(map(str, result)))
@@ -132,6 +138,8 @@ def _verified(db: sqlite3.Connection, path: Path, integrity: bool) -> tuple[int,
         if value not in ("1", str(SCHEMA_VERSION)):
             raise BoardFileError(path, f"blackboard schema {value}, this repac reads 1 and {SCHEMA_VERSION}")
         schema = int(value)
+        if not full:
+            return schema, []
         crc = "crc" if schema >= 2 else "0"
         rows = db.execute(f"SELECT id, type, parameters, seq, {crc} FROM objects ORDER BY seq").fetchall()
     except sqlite3.DatabaseError as error:
@@ -188,16 +196,16 @@ class SqliteStore:
         if not path.parent.is_dir():
             raise BlackboardError(f"{path}: folder {path.parent} does not exist")
         if path.exists() or path.is_symlink():
-            read_board(path)  # refuses what is not a board before taking or writing anything
+            _read(path, full=False)  # refuses what is no board before taking its lock or writing
         self._file_lock = BoardLock(path)
         self._lock = threading.Lock()
         self._db: sqlite3.Connection | None = None
         try:
             if not path.exists():
                 _create(path)
+            schema, stored = _read(path, full=True)  # all checks, under the lock: what this board writes on
             self._db = sqlite3.connect(path, isolation_level=None, check_same_thread=False,
                                        timeout=busy_timeout)
-            schema, stored = _verified(self._db, path, integrity=False)  # again, now that it is ours
             self._db.execute("PRAGMA journal_mode=WAL")
             self._db.execute("PRAGMA synchronous=NORMAL")
             if schema < SCHEMA_VERSION:
