@@ -24,7 +24,7 @@ import zlib
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 from .board_lock import BoardLock
 from .errors import BlackboardError, BoardFileError
@@ -66,8 +66,7 @@ class BoardInfo:
     bytes: int
 
 
-@dataclass(frozen=True)
-class _Stored:
+class _Stored(NamedTuple):  # a tuple: ten thousand of them are made per open
     id: str
     type: str
     text: str
