@@ -171,7 +171,8 @@ class Blackboard:
     """Objects by id, with a type index, transactions and change notifications.
 
     Thread-safe: one lock guards the objects; subscribers are called after the
-    lock is released, in commit order, on the committing thread. A subscriber
+    lock is released, in commit order, on the committing thread (so they may read
+    and write the board). A subscriber
     that raises does not undo the commit (it applied): the error reaches the
     committer and the other subscribers are skipped for that commit.
     """
@@ -181,7 +182,7 @@ class Blackboard:
         self._by_type: dict[str, dict[str, None]] = {}
         self._subscribers: list[Subscriber] = []
         self._lock = threading.RLock()
-        self._notify = threading.RLock()  # re-entrant: a subscriber may write to the board
+        self._order = _InOrder()
         self._store: SqliteStore | None = None
 
     # -- reading -----------------------------------------------------------------
@@ -264,6 +265,10 @@ class Blackboard:
                 self._by_type.setdefault(change.after.type, {})[change.id] = None
 
     # -- observing -----------------------------------------------------------------
+    def _tell(self, changes: list[Change]) -> None:
+        for subscriber in list(self._subscribers):
+            subscriber(changes)
+
     def subscribe(self, subscriber: Subscriber) -> Callable[[], None]:
         """Call ``subscriber(changes)`` after every commit; returns an unsubscribe function."""
         self._subscribers.append(subscriber)
@@ -368,10 +373,49 @@ class _Commit:
         except BaseException:
             board._lock.release()  # refused: nothing applied, nobody told, every lock free
             raise
-        board._notify.acquire()  # taken before the board lock is let go: notification order = commit order
+        ticket = board._order.ticket() if changes else None  # under the board lock: commit order
         board._lock.release()
+        if changes:
+            board._order.run(ticket, lambda: board._tell(changes))
+
+
+class _InOrder:
+    """Each commit's notification in commit order, waited for without the board lock.
+
+    A committer takes a ticket under the board lock, lets the lock go, then waits for
+    its turn: so a subscriber may query or write the board while another thread
+    commits (waiting with the lock held deadlocked there). A write made by a subscriber
+    is told at once, inside the round that caused it (it cannot wait for its own round).
+    A committer interrupted while it waits gives its turn up rather than block the rest.
+    """
+
+    def __init__(self) -> None:
+        self._turn = threading.Condition()
+        self._issued = self._serving = 0
+        self._finished: set[int] = set()
+        self._local = threading.local()
+
+    def ticket(self) -> int | None:
+        """The next turn (None inside a subscriber: told at once). Call under the board lock."""
+        if getattr(self._local, "inside", False):
+            return None
+        self._issued += 1
+        return self._issued - 1
+
+    def run(self, ticket: int | None, tell: Callable[[], None]) -> None:
+        if ticket is None:
+            tell()
+            return
         try:
-            for subscriber in list(board._subscribers) if changes else ():
-                subscriber(changes)
+            with self._turn:
+                self._turn.wait_for(lambda: self._serving == ticket)
+            self._local.inside = True
+            tell()
         finally:
-            board._notify.release()
+            self._local.inside = False
+            with self._turn:
+                self._finished.add(ticket)
+                while self._serving in self._finished:
+                    self._finished.discard(self._serving)
+                    self._serving += 1
+                self._turn.notify_all()

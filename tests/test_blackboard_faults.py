@@ -328,3 +328,51 @@ def test_30_random_corruptions_each_get_one_message_or_change_nothing(tmp_path, 
         assert outcomes in (["refused"] * 2, ["same"] * 2) and ok == (outcomes[0] == "same"), (attempt, line)
         refused += outcomes[0] == "refused"
     assert refused >= 15, f"only {refused} of 30 corruptions were seen: the test corrupts too little"
+
+
+def test_a_subscriber_may_query_while_another_thread_commits(board):
+    """Thread A's subscriber queries while B is inside a commit: neither waits on the other's lock."""
+    b_inside, counted = threading.Event(), []
+
+    def writer_b():
+        with board.transaction() as tx:
+            b_inside.set()  # B holds the board lock from here to its commit
+            tx.update("brick2", assembled=True)
+
+    b = threading.Thread(target=writer_b, daemon=True)
+
+    def on_change(changes):
+        if threading.current_thread().name == "A" and not counted:
+            b.start()
+            assert b_inside.wait(10)
+            counted.append(len(board.query("brick")))
+
+    board.subscribe(on_change)
+    a = threading.Thread(target=lambda: board.update("brick1", assembled=True), name="A", daemon=True)
+    a.start()
+    a.join(10)
+    b.join(10)
+    assert not a.is_alive() and not b.is_alive(), "deadlock: a subscriber's query against a committing thread"
+    assert counted == [2] and board.get("brick2")["assembled"] is True
+
+
+def test_subscribers_hear_commits_from_many_threads_in_commit_order(board):
+    heard = []
+    board.subscribe(lambda changes: heard.append(changes[0].after["n"]))
+    lock = threading.Lock()
+    counter = [0]
+
+    def writer():
+        for _ in range(200):
+            with board.transaction() as tx:
+                with lock:
+                    counter[0] += 1
+                    tx.update("brick1", n=counter[0])
+
+    threads = [threading.Thread(target=writer, daemon=True) for _ in range(4)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join(30)
+    assert not any(t.is_alive() for t in threads)
+    assert heard == list(range(1, 801)), "every commit heard once, in commit order"
