@@ -52,6 +52,16 @@ def _ratio_line(label: str, ours: float, base: float, unit: str = "us") -> float
     return ratio
 
 
+def _interleaved(ours, base, units: int, rounds: int) -> tuple[float, float]:
+    """Best per-unit time of each, their samples taken in turn: a busy spell on a shared
+    machine then slows both alike instead of only the one measured during it."""
+    samples: tuple[list[float], list[float]] = ([], [])
+    for _ in range(rounds):
+        samples[0].append(per_unit(ours, units, repeat=1))
+        samples[1].append(per_unit(base, units, repeat=1))
+    return min(samples[0]), min(samples[1])
+
+
 def main() -> None:
     board = Blackboard()
     with board.transaction() as tx:
@@ -104,8 +114,7 @@ def main() -> None:
             raw.execute("UPDATE objects SET parameters = ? WHERE id = ?", (json.dumps(params), ids[k % N]))
             raw.execute("COMMIT")
 
-    u_ours = per_unit(board_updates, 2000, repeat=5)
-    u_raw = per_unit(raw_updates, 2000, repeat=5)
+    u_ours, u_raw = _interleaved(board_updates, raw_updates, 2000, rounds=9)
     results["durable update vs raw sqlite3"] = _ratio_line("durable update vs raw sqlite3 UPDATE+COMMIT",
                                                            u_ours, u_raw)
     m_ours = per_unit(lambda n: board_updates(n, board), 20000)

@@ -255,7 +255,7 @@ class Blackboard:
 
     def _apply(self, changes: list[Change]) -> None:
         if self._store is not None:  # raises before anything changes in memory
-            self._store.write([(c.kind.value, c.id, c.object.type, c.encoded) for c in changes])
+            self._store.write([(c.kind, c.id, c.object.type, c.encoded) for c in changes])  # a str enum
         for change in changes:
             if change.after is None:
                 del self._objects[change.id]
@@ -373,9 +373,10 @@ class _Commit:
         except BaseException:
             board._lock.release()  # refused: nothing applied, nobody told, every lock free
             raise
-        ticket = board._order.ticket() if changes else None  # under the board lock: commit order
+        tell = bool(changes and board._subscribers)
+        ticket = board._order.ticket() if tell else None  # under the board lock: commit order
         board._lock.release()
-        if changes:
+        if tell:
             board._order.run(ticket, lambda: board._tell(changes))
 
 
