@@ -8,7 +8,12 @@ Measured in one run:
   update) vs raw sqlite3 ``UPDATE`` + ``COMMIT`` on the same kind of file (WAL,
   synchronous=NORMAL, JSON parameters), and an in-memory board update vs a plain dict
   assignment (for information: the board copies, freezes and checks every value);
-- save and load of 10,000 objects.
+- save and load of 10,000 objects, and (for information) opening the file for
+  writing: checked read-only first (integrity, schema, every row's checksum),
+  locked for this process, read again.
+
+The durable update includes what the file's safety costs per write: the row's
+CRC-32 (the single-writer lock is taken once, at open, not per update).
 
 Targets: queries and durable updates within 2x of their raw baselines; save + load
 under 1 s.
@@ -45,6 +50,16 @@ def _ratio_line(label: str, ours: float, base: float, unit: str = "us") -> float
     ratio = ours / base
     print(f"  {label:<48} {ours * scale:10.2f} {unit}  baseline {base * scale:10.2f} {unit}  ratio {ratio:5.2f}x")
     return ratio
+
+
+def _interleaved(ours, base, units: int, rounds: int) -> tuple[float, float]:
+    """Best per-unit time of each, their samples taken in turn: a busy spell on a shared
+    machine then slows both alike instead of only the one measured during it."""
+    samples: tuple[list[float], list[float]] = ([], [])
+    for _ in range(rounds):
+        samples[0].append(per_unit(ours, units, repeat=1))
+        samples[1].append(per_unit(base, units, repeat=1))
+    return min(samples[0]), min(samples[1])
 
 
 def main() -> None:
@@ -99,8 +114,7 @@ def main() -> None:
             raw.execute("UPDATE objects SET parameters = ? WHERE id = ?", (json.dumps(params), ids[k % N]))
             raw.execute("COMMIT")
 
-    u_ours = per_unit(board_updates, 2000, repeat=5)
-    u_raw = per_unit(raw_updates, 2000, repeat=5)
+    u_ours, u_raw = _interleaved(board_updates, raw_updates, 2000, rounds=9)
     results["durable update vs raw sqlite3"] = _ratio_line("durable update vs raw sqlite3 UPDATE+COMMIT",
                                                            u_ours, u_raw)
     m_ours = per_unit(lambda n: board_updates(n, board), 20000)
@@ -122,6 +136,11 @@ def main() -> None:
     assert len(loaded) == N
     print(f"  save {saved * 1e3:.0f} ms + load {load_time * 1e3:.0f} ms = {(saved + load_time) * 1e3:.0f} ms "
           f"for {N} objects (target < 1000 ms)")
+    start = time.perf_counter()
+    Blackboard.open(tmp / "snapshot.sqlite").close()
+    print(f"  open for writing (checked, locked, read) {(time.perf_counter() - start) * 1e3:.0f} ms "
+          f"for {N} objects (info; load reads it once: {load_time * 1e3:.0f} ms)")
+    durable.close()
 
     for name, ratio in results.items():
         print(verdict(ratio <= 2.0, f"{name} within 2x ({ratio:.2f}x)"))

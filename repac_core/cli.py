@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from .app import Application
+from .board_cli import add_board_commands
 from .config import load_config
 from .demos import add_demo_command, chosen_app, collect_demos
 from .errors import RepacError
@@ -279,6 +280,7 @@ def build_parser(manager: SkillsManager, argv: Sequence[str] = ()) -> argparse.A
     _add_domain_commands(commands)
     add_plan_command(commands)
     _add_market_commands(commands)
+    add_board_commands(commands)
 
     def register(name: str, help: str, configure: Callable[[argparse.ArgumentParser], Any],
                  handler: Handler) -> None:
