@@ -30,6 +30,7 @@ from typing import Any
 
 from repac_core import RepacError
 from repac_core.app import Application
+from repac_core.blackboard_store import remove_board
 from repac_core.config import parse_config
 from repac_core.errors import ConfigError
 from repac_core.pddl import Domain
@@ -228,8 +229,7 @@ class SortingRun:
 
     def run(self) -> SortingResult:
         """Build the world and fill the orders; raises :class:`SortingError` (nothing moved) when unsolvable."""
-        for suffix in ("", "-wal", "-shm", "-journal"):  # what the robot knows is new with every scene
-            Path(str(self.state) + suffix).unlink(missing_ok=True)
+        remove_board(Path(self.state))  # what the robot knows is new with every scene (refused while in use)
         cell = make_cell(self.manager, self.robot_config, self.seed)
         app = Application(self.config, manager=self.manager, robot=cell)
         try:
