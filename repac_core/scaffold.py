@@ -47,7 +47,7 @@ _README = '''\
 The `{name}` skill for repac, made by `repac skill new {name}`.
 
 ```sh
-pip install -e ".[test]" && pytest          # its tests (fixtures from repac_core.testing)
+pip install -e ".[test]" && pytest          # its tests (fixtures of the plugin repac_core.testing)
 repac skills show {name}                    # its description, once installed
 repac market publish .                      # into the marketplace (./skill-repo or $REPAC_INDEX)
 ```
@@ -117,9 +117,12 @@ class {cls}(PrimitiveSkill):
 '''
 
 _CONFTEST = '''\
-"""Fixtures for skill authors: skills_manager, skill_context, blackboard, knowledge_base, simulated_cell."""
+"""Shared fixtures of these tests.
 
-pytest_plugins = ["repac_core.testing"]
+The fixtures skills_manager, skill_context, blackboard, knowledge_base and simulated_cell
+come from repac's pytest plugin (repac_core.testing), which pytest loads by itself when
+repac is installed: no pytest_plugins line here (pytest refuses one outside the rootdir).
+"""
 '''
 
 _TEST = '''\

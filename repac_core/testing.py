@@ -1,4 +1,12 @@
-"""A pytest plugin for skill authors (opt-in): ``pytest_plugins = ["repac_core.testing"]``.
+"""The pytest plugin for skill authors: registered by the ``repac`` distribution (``pytest11``).
+
+Installing repac makes pytest load this plugin in every run (its name is
+``repac_core.testing``: ``-p no:repac_core.testing`` leaves it out). It only adds
+fixtures, markers and ini options: nothing is autouse, so a test run that asks
+for none of the fixtures below runs exactly as without it. An old
+``pytest_plugins = ["repac_core.testing"]`` in a root ``conftest.py`` is harmless
+(pytest finds the plugin already registered under that name); in a non-root
+``conftest.py`` pytest refuses it, so do not write it there.
 
 Fixtures:
 
@@ -32,11 +40,12 @@ import importlib.metadata as metadata
 import os
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import pytest
 
-from .manager import SkillsManager
+if TYPE_CHECKING:  # the plugin loads in every pytest run: the core is imported when a fixture is used
+    from .manager import SkillsManager
 
 CELL_DISTRIBUTION = "repac-cell-mujoco"
 CELL_ROBOT = "mujoco_cell"
@@ -100,6 +109,8 @@ def repac_plugins(request: pytest.FixtureRequest) -> list[Any]:
 @pytest.fixture
 def skills_manager(repac_plugins: list[Any]) -> SkillsManager:
     """A skills manager holding the built-ins and only the author's skills."""
+    from .manager import SkillsManager
+
     manager = SkillsManager(repac_plugins, installed=False)
     report = manager.load()
     if report.failures:
@@ -165,6 +176,8 @@ def simulated_cell(request: pytest.FixtureRequest) -> Iterator[Any]:
         pytest.skip(f"simulated_cell needs the {CELL_DISTRIBUTION} plugin, which is not installed "
                     f"(pip install {CELL_DISTRIBUTION}, or repac market install {CELL_DISTRIBUTION})")
     os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering for the camera
+    from .manager import SkillsManager
+
     manager = SkillsManager(plugins, installed=False)
     manager.load()
     marker = request.node.get_closest_marker("repac_cell")

@@ -431,7 +431,7 @@ def test_run_fetch_missing_installs_the_plans_skills_then_runs(index, clean_venv
 def test_skill_new_passes_its_own_tests_in_a_real_venv_and_publishes_as_it_is(clean_venv, tmp_path):
     clean_venv.run("repac", "skill", "new", "screw_in", "--path", str(tmp_path), check=True)
     folder = tmp_path / "repac-skills-screw-in"
-    assert (folder / "tests" / "conftest.py").read_text().count('pytest_plugins = ["repac_core.testing"]') == 1
+    assert "pytest_plugins =" not in (folder / "tests" / "conftest.py").read_text()  # the plugin is an entry point
     clean_venv.pip("install", str(folder))
     tests = clean_venv.run("python", "-m", "pytest", "-q", "-p", "no:cacheprovider", cwd=folder)
     assert tests.returncode == 0, tests.stdout + tests.stderr
