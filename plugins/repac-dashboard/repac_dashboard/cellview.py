@@ -1,11 +1,20 @@
 """The simulated cell in the notebook: the live meshcat view, and camera frames.
 
-:class:`CellView` starts a meshcat server bound to 127.0.0.1 (the cell plugin's
-``MeshcatMirror``), embeds its page in an IFrame and moves the mirrored bodies
-from the cell's control cycles (``cell.on_cycle``), at ``fps`` frames per
-simulated second, paced to ``pace`` times real time (0: as fast as the cell
-runs). A ``cell.reset()`` (simulated time back to 0) restarts the frame clock
-and the pacing. The server ends with ``close()`` or when the kernel exits.
+:class:`CellView` mirrors the cell in meshcat (the cell plugin's ``MeshcatMirror``)
+and moves the mirrored bodies from the cell's control cycles (``cell.on_cycle``),
+at ``fps`` frames per simulated second, paced to ``pace`` times real time (0: as
+fast as the cell runs). A ``cell.reset()`` (simulated time back to 0) restarts
+the frame clock and the pacing.
+
+How the scene reaches the browser (``transport``):
+
+- ``"widget"`` (the default): meshcat's commands travel over the Jupyter
+  connection itself, to meshcat's viewer inside a widget
+  (:mod:`repac_dashboard.meshcat_widget`). No server, no port: it works on a
+  remote kernel (JupyterHub, VS Code remote, a container) as on a local one.
+- ``"iframe"``: a meshcat server bound to 127.0.0.1 and an IFrame of its page;
+  only a browser on the kernel's own machine can show it. The server ends with
+  ``close()`` or when the kernel exits.
 """
 
 from __future__ import annotations
@@ -17,22 +26,39 @@ from typing import Any
 
 import ipywidgets as W
 
+TRANSPORTS = ("widget", "iframe")
+
 
 class CellView:
-    def __init__(self, cell: Any, fps: float = 25.0, pace: float = 1.0, height: int = 420) -> None:
+    def __init__(self, cell: Any, fps: float = 25.0, pace: float = 1.0, height: int = 420,
+                 transport: str = "widget") -> None:
         from repac_cell_mujoco.viewer import FrameClock, MeshcatMirror  # the cell plugin's mirror
 
-        self.cell, self.fps = cell, fps
-        self.mirror = MeshcatMirror(cell.model, cell.mjdata)
+        if transport not in TRANSPORTS:
+            raise ValueError(f"CellView transport {transport!r}: use one of {', '.join(TRANSPORTS)}")
+        self.cell, self.fps, self.transport = cell, fps, transport
+        self.window: Any = None
+        visualizer = self._widget_visualizer(height) if transport == "widget" else None
+        self.mirror = MeshcatMirror(cell.model, cell.mjdata, visualizer=visualizer)
         self._lock = threading.Lock()
         self._clock = FrameClock(fps, pace, cell.time)
         self._previous = getattr(cell, "on_cycle", None)
         cell.on_cycle = self._cycle
         self.frames = 0
         self._aim()
-        self.widget = W.HTML(self.iframe(height))
+        if transport == "iframe":
+            self.widget = W.HTML(self.iframe(height))
         self.widget.add_class("repac-cell-view")
         atexit.register(self.close)
+
+    def _widget_visualizer(self, height: int) -> Any:
+        import meshcat
+
+        from .meshcat_widget import MeshcatWidget, WidgetWindow
+
+        self.widget = MeshcatWidget(height=height)
+        self.window = WidgetWindow(self.widget)
+        return meshcat.Visualizer(window=self.window)
 
     def _aim(self) -> None:
         """Look at the bricks from above and in front (meshcat's default camera sees the cell from afar)."""
@@ -51,7 +77,7 @@ class CellView:
 
     @property
     def url(self) -> str:
-        """The meshcat page (``http://127.0.0.1:PORT/static/``)."""
+        """The meshcat page (``http://127.0.0.1:PORT/static/``); empty with the widget transport."""
         server = self.mirror.server
         return server.web_url if server else ""
 
@@ -93,6 +119,8 @@ class CellView:
         with self._lock:
             if self.mirror.server is not None:
                 self.mirror.close()
+            if self.window is not None:
+                self.window.close()
 
 
 def show_frame(cell: Any, camera: str = "overhead", ax: Any = None, title: str | None = None) -> Any:

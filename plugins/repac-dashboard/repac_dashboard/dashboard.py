@@ -20,16 +20,19 @@ class Dashboard:
 
     Parts present depend on the application's stage: the blackboard view needs a
     ``blackboard`` service, the KB view a ``knowledge_base``; the cell view needs a
-    cell (``view=False`` leaves it out, ``pace`` paces the view to real time).
+    cell (``view=False`` leaves it out, ``pace`` paces the view to real time, ``transport``
+    is how its scene reaches the browser: ``"widget"`` over the Jupyter connection, the
+    default, or ``"iframe"`` from a meshcat server on 127.0.0.1, see :class:`CellView`).
     """
 
     def __init__(self, app: Any, cell: Any = None, plans: Mapping[str, Any] | None = None,
-                 missions: Mapping[str, Any] | None = None, view: bool = True, pace: float = 1.0) -> None:
+                 missions: Mapping[str, Any] | None = None, view: bool = True, pace: float = 1.0,
+                 transport: str = "widget") -> None:
         self.app = app
         self.ui = UiDispatcher()
         self.skills = SkillsView(app.manager)
         self.tasks = TaskPanel(app, plans, missions, self.ui)
-        self.cell_view = CellView(cell, pace=pace) if (cell is not None and view) else None
+        self.cell_view = CellView(cell, pace=pace, transport=transport) if (cell is not None and view) else None
         binding = app.services.get("blackboard")
         self.board = BlackboardView(binding.board, self.ui) if binding is not None else None
         kb = app.services.get("knowledge_base")

@@ -3,7 +3,11 @@
 Opens the stage-1 notebook, runs all its cells, presses the dashboard's Hold and
 Unhold buttons while the robot works, checks what the page shows, and takes a
 screenshot of the embedded meshcat view, which must show the cell (not a blank
-canvas). Skipped, saying why, when /usr/bin/chromium is missing.
+canvas). A second test shows the cell's 3D view with no meshcat server at all
+(as on a remote kernel, whose 127.0.0.1 the page cannot reach): the scene comes
+over the Jupyter connection, the viewer's scene tree gets the cell's bodies and
+a pose update arrives when the robot moves. Skipped, saying why, when
+/usr/bin/chromium is missing.
 """
 
 from __future__ import annotations
@@ -15,6 +19,7 @@ import subprocess
 import sys
 import time
 import urllib.request
+from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
@@ -36,8 +41,9 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-@pytest.fixture
-def lab(tmp_path):
+@contextmanager
+def jupyterlab(root: Path, tmp_path: Path):
+    """JupyterLab serving ``root`` on a free 127.0.0.1 port with a token; yields (base URL, token)."""
     pytest.importorskip("jupyterlab")
     port, token = _free_port(), secrets.token_hex(16)
     env = dict(os.environ, REPAC_VIEW_PACE="0", MUJOCO_GL="egl", JUPYTER_CONFIG_DIR=str(tmp_path / "cfg"),
@@ -45,11 +51,11 @@ def lab(tmp_path):
     log = open(tmp_path / "lab.log", "w")
     proc = subprocess.Popen([sys.executable, "-m", "jupyterlab", "--no-browser", "--ip=127.0.0.1",
                              f"--port={port}", f"--IdentityProvider.token={token}",
-                             f"--ServerApp.root_dir={NOTEBOOKS}", "--ServerApp.open_browser=False",
+                             f"--ServerApp.root_dir={root}", "--ServerApp.open_browser=False",
                              "--ServerApp.terminals_enabled=False", "--LabApp.extension_manager=readonly",
                              "--LabApp.news_url=", "--LabApp.check_for_updates_class=jupyterlab.NeverCheckForUpdate",
                              *(["--allow-root"] if os.geteuid() == 0 else [])],
-                            env=env, stdout=log, stderr=subprocess.STDOUT, cwd=NOTEBOOKS)
+                            env=env, stdout=log, stderr=subprocess.STDOUT, cwd=root)
     base = f"http://127.0.0.1:{port}"
     try:
         for _ in range(120):
@@ -70,6 +76,12 @@ def lab(tmp_path):
         except subprocess.TimeoutExpired:
             proc.kill()
         log.close()
+
+
+@pytest.fixture
+def lab(tmp_path):
+    with jupyterlab(NOTEBOOKS, tmp_path) as served:
+        yield served
 
 
 def _canvas_variance(png: bytes) -> float:
@@ -122,11 +134,12 @@ def test_stage1_in_jupyterlab(lab) -> None:
             page.locator(".repac-dashboard").first.scroll_into_view_if_needed()
             time.sleep(1)
             page.screenshot(path=str(SHOTS / "stage1_dashboard_held.png"))
-            frame_el = page.locator("iframe.repac-meshcat").last
-            frame = frame_el.content_frame
-            frame.locator("canvas").first.wait_for(timeout=30_000)
-            time.sleep(3)  # meshcat draws the scene it has received
-            shot = frame_el.screenshot(path=str(SHOTS / "stage1_meshcat.png"))
+            view = page.locator(".repac-meshcat-pane").last  # the widget: no iframe, no server
+            view.locator("canvas").first.wait_for(timeout=30_000)
+            page.wait_for_function("() => [...document.querySelectorAll('.repac-meshcat-pane')]"
+                                   ".some(e => Number(e.dataset.commands || 0) > 100)", timeout=30_000)
+            time.sleep(1)  # meshcat draws the scene it has received at its next animation frame
+            shot = view.screenshot(path=str(SHOTS / "stage1_meshcat.png"))
             variance = _canvas_variance(shot)
             assert variance > 8.0, f"the meshcat view looks blank (colour std {variance:.1f})"
             page.locator(".repac-unhold button, button.repac-unhold").first.click()
@@ -136,5 +149,88 @@ def test_stage1_in_jupyterlab(lab) -> None:
             progress = page.locator(".repac-progress-text").first.text_content()
             assert progress.split("/")[0] == progress.split("/")[1], progress
             page.screenshot(path=str(SHOTS / "stage1_dashboard_done.png"))
+        finally:
+            browser.close()
+
+
+VIEW_CELLS = [
+    '''import json, os
+os.environ.setdefault("MUJOCO_GL", "egl")
+from repac_core import SkillsManager
+from repac_dashboard import CellView
+manager = SkillsManager(); manager.load()
+cell = manager.make_robot("mujoco_cell", {"data_dir": DATA})
+view = CellView(cell, pace=0)                  # the default transport: the widget
+assert view.transport == "widget" and view.mirror.server is None and view.url == ""
+bodies = [view.mirror._body_path(b) for b in view.mirror._moving]
+print("BODIES " + json.dumps(bodies))
+view.widget''',
+    '''import asyncio
+ready = asyncio.Event()
+view.widget.observe(lambda change: ready.set(), "views")
+if not view.widget.views:
+    await asyncio.wait_for(ready.wait(), 120)  # the page's viewer has the scene
+names = [cell.model.body(b).name for b in view.mirror._moving]
+before = {n: cell.mjdata.body(n).xpos.copy() for n in names}
+cell.run(cell.move_joints(cell.camera_clear, 1.0))
+moved = max(names, key=lambda n: float(((cell.mjdata.body(n).xpos - before[n]) ** 2).sum()))
+print("MOVED " + json.dumps({"body": moved, "from": before[moved].tolist(),
+                             "to": cell.mjdata.body(moved).xpos.tolist()}))''',
+]
+
+NODE = "(name) => document.querySelector('.repac-meshcat-pane').meshcatViewer.scene_tree.find(['meshcat', 'cell', name])"
+
+
+def _printed(page, prefix: str, timeout: float) -> str:
+    page.wait_for_function(f"() => [...document.querySelectorAll('.jp-OutputArea-output')]"
+                           f".some(e => e.textContent.includes({prefix!r}))", timeout=timeout)
+    text = next(t for t in page.locator(".jp-OutputArea-output").all_text_contents() if prefix in t)
+    return text.split(prefix, 1)[1].strip().splitlines()[0]
+
+
+def test_the_3d_view_comes_over_the_kernel_connection_without_any_meshcat_server(tmp_path) -> None:
+    """As on a remote kernel: no meshcat server, no port, no iframe; the scene still shows and moves."""
+    import json
+
+    sync_api = pytest.importorskip("playwright.sync_api")
+    nbformat = pytest.importorskip("nbformat")
+    root = tmp_path / "nb"
+    root.mkdir()
+    cells = [nbformat.v4.new_code_cell(f"DATA = {str(ROOT / 'domains' / 'lego')!r}")]
+    cells += [nbformat.v4.new_code_cell(source) for source in VIEW_CELLS]
+    book = nbformat.v4.new_notebook(cells=cells)
+    book.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+    nbformat.write(book, root / "view.ipynb")
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    with jupyterlab(root, tmp_path) as (base, token), sync_api.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=str(CHROMIUM), args=ARGS, headless=True)
+        try:
+            page = browser.new_page(viewport={"width": 1400, "height": 1000})
+            page.goto(f"{base}/lab/tree/view.ipynb?token={token}")
+            page.wait_for_selector(".jp-Notebook", timeout=60_000)
+            page.wait_for_selector(".jp-Notebook-ExecutionIndicator[data-status='idle'], "
+                                   ".jp-KernelStatus", timeout=60_000)
+            time.sleep(2)
+            page.click("text=Run", timeout=10_000)
+            page.click("text=Run All Cells", timeout=10_000)
+            bodies = json.loads(_printed(page, "BODIES ", 180_000))
+            page.wait_for_selector(".repac-meshcat-pane canvas", timeout=60_000)
+            assert page.locator("iframe").count() == 0
+            moved = json.loads(_printed(page, "MOVED ", 180_000))
+            # the viewer's scene tree holds every moving body of the cell, with its geometry
+            present = page.evaluate(f"""(names) => {{ const node = {NODE};
+                return names.filter(n => node(n).children && Object.keys(node(n).children).length > 0); }}""",
+                                    bodies)
+            assert sorted(present) == sorted(bodies) and len(bodies) > 10
+            # and the moved body's pose in the page is where the kernel's robot put it, not where it was
+            to, start = moved["to"], moved["from"]
+            assert max(abs(a - b) for a, b in zip(to, start, strict=True)) > 0.01
+            page.wait_for_function(f"""([name, to]) => {{ const m = ({NODE})(name).object.matrix.elements;
+                return [12, 13, 14].every((i, k) => Math.abs(m[i] - to[k]) < 1e-4); }}""",
+                                   arg=[moved["body"], to], timeout=30_000)
+            time.sleep(1)  # drawn at the viewer's next animation frame
+            shot = page.locator(".repac-meshcat-pane").first.screenshot(path=str(SHOTS / "remote_view.png"))
+            variance = _canvas_variance(shot)
+            assert variance > 8.0, f"the widget's meshcat view looks blank (colour std {variance:.1f})"
         finally:
             browser.close()
