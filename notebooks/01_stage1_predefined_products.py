@@ -90,9 +90,9 @@ print("\n".join(plan_text(tower).splitlines()[:24]), "\n...")
 # %% [markdown]
 # ## The dashboard
 #
-# Left: the live meshcat view of the cell (its server runs on 127.0.0.1 only). Right: the task panel -- pick a
-# plan, edit it if you like, **Run**; while it runs, **Hold / Unhold / Stop / Abort**, each skill's live PackML
-# state and a progress bar over the plan's steps. The robot controller runs the task on its own thread, so this
+# Left: the live meshcat view of the cell (it comes over the notebook's own connection, so it shows on a remote
+# kernel too). Right: the task panel -- pick a plan, edit it if you like, **Run**; while it runs, **Hold /
+# Unhold / Stop / Abort**, each skill's live PackML state and a progress bar over the plan's steps. The robot controller runs the task on its own thread, so this
 # notebook stays usable while the robot works. **Reset** readies the panel after a task has ended.
 
 # %%

@@ -5,7 +5,8 @@
 - :class:`TaskPanel`: plan / mission editor, run, hold / unhold / stop / abort / reset,
   live PackML states and a progress bar; the kernel stays free while the robot works.
 - :class:`BlackboardView`, :class:`KBView`: live and editable blackboard; KB atoms.
-- :class:`CellView`: the meshcat view of the simulated cell (server on 127.0.0.1).
+- :class:`CellView`: the meshcat view of the simulated cell, over the Jupyter connection
+  (:class:`MeshcatWidget`: works on a remote kernel) or an IFrame to a server on 127.0.0.1.
 
 The core never imports this package.
 """
@@ -14,8 +15,9 @@ from .board import BlackboardView, KBView
 from .cellview import CellView, show_frame
 from .dashboard import Dashboard
 from .dispatch import UiDispatcher
+from .meshcat_widget import MeshcatWidget, WidgetWindow
 from .skills import SkillsView
 from .tasks import TaskPanel, plan_text
 
-__all__ = ["BlackboardView", "CellView", "Dashboard", "KBView", "SkillsView", "TaskPanel", "UiDispatcher",
-           "plan_text", "show_frame"]
+__all__ = ["BlackboardView", "CellView", "Dashboard", "KBView", "MeshcatWidget", "SkillsView", "TaskPanel",
+           "UiDispatcher", "WidgetWindow", "plan_text", "show_frame"]

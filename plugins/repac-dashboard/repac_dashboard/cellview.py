@@ -25,6 +25,7 @@ import threading
 from typing import Any
 
 import ipywidgets as W
+from repac_core.errors import RepacError
 
 TRANSPORTS = ("widget", "iframe")
 
@@ -35,7 +36,7 @@ class CellView:
         from repac_cell_mujoco.viewer import FrameClock, MeshcatMirror  # the cell plugin's mirror
 
         if transport not in TRANSPORTS:
-            raise ValueError(f"CellView transport {transport!r}: use one of {', '.join(TRANSPORTS)}")
+            raise RepacError(f"CellView transport {transport!r}: use one of {', '.join(TRANSPORTS)}")
         self.cell, self.fps, self.transport = cell, fps, transport
         self.window: Any = None
         visualizer = self._widget_visualizer(height) if transport == "widget" else None

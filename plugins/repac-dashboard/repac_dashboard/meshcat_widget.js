@@ -25,16 +25,24 @@ function render({ model, el }) {
   const MeshCat = meshcatModule(model.get("_viewer_js"));
   const pane = document.createElement("div");
   pane.className = "repac-meshcat-pane";
-  pane.style.cssText = `position:relative;width:100%;height:${model.get("height")}px;overflow:hidden;` +
-    "border:1px solid #ccc";
+  // sized by its container, never by its canvas (in a flex row the canvas would widen the box it fills)
+  pane.style.cssText = `position:relative;width:100%;min-width:0;height:${model.get("height")}px;` +
+    "overflow:hidden;border:1px solid #ccc;box-sizing:border-box";
   el.classList.add("repac-meshcat-widget");
   el.appendChild(pane);
   const viewer = new MeshCat.Viewer(pane);
+  viewer.renderer.domElement.style.cssText = "position:absolute;top:0;left:0;display:block";
   pane.meshcatViewer = viewer; // for tests and the curious: the scene tree is viewer.scene_tree
   let received = 0;
   // meshcat sizes its canvas to the window's height on window resizes: keep it to the pane's
-  const fit = () => viewer.set_3d_pane_size(pane.clientWidth || 1, pane.clientHeight || 1);
-  const resized = () => setTimeout(fit, 0);
+  let size = "";
+  const fit = () => {
+    const width = pane.clientWidth || 1, height = pane.clientHeight || 1;
+    if (`${width}x${height}` === size) return;
+    size = `${width}x${height}`;
+    viewer.set_3d_pane_size(width, height);
+  };
+  const resized = () => setTimeout(() => { size = ""; fit(); }, 0);
   const observer = new ResizeObserver(fit);
   observer.observe(pane);
   window.addEventListener("resize", resized);

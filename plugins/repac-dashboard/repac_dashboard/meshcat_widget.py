@@ -49,6 +49,10 @@ class MeshcatWidget(anywidget.AnyWidget):
     views = traitlets.Int(0)
 
     def __init__(self, height: int = 420, **kwargs: Any) -> None:
+        import ipywidgets
+
+        # the width of its box, not of its canvas (the layout owns the element's inline style)
+        kwargs.setdefault("layout", ipywidgets.Layout(width="100%", min_width="0", flex="1 1 auto"))
         super().__init__(_viewer_js=viewer_js(), height=height, **kwargs)
         self.window: WidgetWindow | None = None
         self.on_msg(self._message)

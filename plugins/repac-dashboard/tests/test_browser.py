@@ -164,7 +164,8 @@ view = CellView(cell, pace=0)                  # the default transport: the widg
 assert view.transport == "widget" and view.mirror.server is None and view.url == ""
 bodies = [view.mirror._body_path(b) for b in view.mirror._moving]
 print("BODIES " + json.dumps(bodies))
-view.widget''',
+import ipywidgets as W                         # laid out as the Dashboard does: 45 % of a row
+W.HBox([W.Box([view.widget], layout=W.Layout(width="45%")), W.HTML("<p>the task panel's place</p>")])''',
     '''import asyncio
 ready = asyncio.Event()
 view.widget.observe(lambda change: ready.set(), "views")
@@ -216,6 +217,8 @@ def test_the_3d_view_comes_over_the_kernel_connection_without_any_meshcat_server
             bodies = json.loads(_printed(page, "BODIES ", 180_000))
             page.wait_for_selector(".repac-meshcat-pane canvas", timeout=60_000)
             assert page.locator("iframe").count() == 0
+            box = page.locator(".repac-meshcat-pane").first.bounding_box()
+            assert box["width"] > 300 and box["height"] > 300, box  # 45 % of the row, as in the dashboard
             moved = json.loads(_printed(page, "MOVED ", 180_000))
             # the viewer's scene tree holds every moving body of the cell, with its geometry
             present = page.evaluate(f"""(names) => {{ const node = {NODE};

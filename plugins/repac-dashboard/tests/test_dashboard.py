@@ -150,3 +150,65 @@ def test_cell_view_keeps_mirroring_after_a_reset(stage1) -> None:
         assert view.frames - before_reset >= 0.9 * 25.0 * cell.time
     finally:
         view.close()
+
+
+def test_the_widget_view_carries_the_scene_and_its_moves_without_a_server(stage1) -> None:
+    """The default transport: no meshcat server; the window keeps the scene for views that connect, and
+    the robot thread's transforms reach the widget coalesced (the browser side: test_browser.py)."""
+    import re
+    import threading
+
+    import umsgpack
+    from repac_core.errors import RepacError
+
+    from repac_dashboard import CellView, MeshcatWidget
+
+    _, cell = stage1
+    BODY = re.compile(r"/meshcat/cell/[^/]+")  # a body's own transform (its geoms' offsets are below it)
+    view = CellView(cell, fps=25.0, pace=0)
+    batches: list[list[bytes]] = []
+    arrived = threading.Condition()
+    send = view.widget.send_commands
+
+    def watched(packed: list[bytes]) -> None:  # what goes to the page, then on as before
+        with arrived:
+            batches.append(list(packed))
+            arrived.notify_all()
+        send(packed)
+
+    view.widget.send_commands = watched
+    try:
+        assert isinstance(view.widget, MeshcatWidget) and view.mirror.server is None and view.url == ""
+        assert "MeshCat" in view.widget._viewer_js[:2000]  # meshcat's viewer bundle rides with the widget
+        scene = [umsgpack.unpackb(p) for p in view.window.scene()]
+        bodies = {view.mirror._body_path(b) for b in view.mirror._moving}
+        drawn = {c["path"].split("/")[3] for c in scene
+                 if c["type"] == "set_object" and c["path"].startswith("/meshcat/cell/")}
+        assert bodies <= drawn and len(bodies) > 10
+        # a view connects: it gets the whole scene
+        view.widget._message(view.widget, {"kind": "ready"}, [])
+        assert view.widget.views == 1 and len(batches[-1]) == len(scene)
+        before = view.window.commands
+        cell.run(cell.move_joints(cell.camera_clear, 1.0))
+        moves = view.window.commands - before
+        final = {c["path"].split("/")[3]: c["matrix"][12:15] for c in map(umsgpack.unpackb, view.window.scene())
+                 if c["type"] == "set_transform" and BODY.fullmatch(c["path"])}
+        assert set(final) == bodies  # the last frame the mirror drew, as the window keeps it
+
+        def page_is_at_the_final_poses() -> bool:
+            last: dict[str, list[float]] = {}
+            for batch in batches:
+                for command in map(umsgpack.unpackb, batch):
+                    if command["type"] == "set_transform" and BODY.fullmatch(command["path"]):
+                        last[command["path"].split("/")[3]] = command["matrix"][12:15]
+            return all(last.get(name) == xyz for name, xyz in final.items())
+
+        with arrived:
+            assert arrived.wait_for(page_is_at_the_final_poses, timeout=30)
+        sent = sum(len(b) for b in batches[1:])
+        assert moves > 25 * len(bodies) * 0.9 and sent < moves  # coalesced: the latest pose per body wins
+        assert "MeshCat.Viewer" in view.static_html()
+        with pytest.raises(RepacError, match="transport 'vnc'"):
+            CellView(cell, transport="vnc")
+    finally:
+        view.close()
