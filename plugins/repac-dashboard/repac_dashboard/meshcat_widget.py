@@ -84,6 +84,7 @@ class WidgetWindow:
         self._tree = SceneTree()
         self._pending: OrderedDict[tuple[str, ...], bytes] = OrderedDict()
         self._lock = threading.Condition()
+        self._sending = threading.Lock()  # one send at a time: a replay never overtakes a newer batch
         self._closed = False
         self.commands = 0
         widget.window = self
@@ -160,7 +161,8 @@ class WidgetWindow:
 
     def replay(self) -> None:
         """Send the whole scene (a view has just connected)."""
-        self.widget.send_commands(self.scene())
+        with self._sending:
+            self.widget.send_commands(self.scene())
 
     def _pump(self) -> None:
         while True:
@@ -169,11 +171,13 @@ class WidgetWindow:
                     self._lock.wait()
                 if self._closed:
                     return
-                batch = list(self._pending.values())
-                self._pending.clear()
-            try:
-                self.widget.send_commands(batch)
-            except Exception:  # noqa: BLE001 - a closed comm (kernel shutting down) ends the view, not the run
-                return
+            with self._sending:
+                with self._lock:
+                    batch = list(self._pending.values())
+                    self._pending.clear()
+                try:
+                    self.widget.send_commands(batch)
+                except Exception:  # noqa: BLE001 - a closed comm (kernel shutting down) ends the view, not the run
+                    return
             with self._lock:
                 self._lock.wait_for(lambda: self._closed, timeout=self.interval)

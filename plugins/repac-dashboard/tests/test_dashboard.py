@@ -134,13 +134,16 @@ def test_blackboard_and_kb_views_follow_changes(manager) -> None:
     view.close()
 
 
-def test_cell_view_keeps_mirroring_after_a_reset(stage1) -> None:
+@pytest.mark.parametrize("transport", ["widget", "iframe"])
+def test_cell_view_keeps_mirroring_after_a_reset(stage1, transport) -> None:
     """``cell.reset()`` sends simulated time back to 0; the view's frame clock (and its pacing)
     starts again instead of waiting until the cell catches up with the time before the reset."""
     from repac_dashboard import CellView
 
     _, cell = stage1
-    view = CellView(cell, fps=25.0, pace=0)
+    view = CellView(cell, fps=25.0, pace=0, transport=transport)
+    assert (view.mirror.server is not None) == (transport == "iframe")
+    assert view.url.startswith("http://127.0.0.1:") if transport == "iframe" else view.url == ""
     try:
         cell.run(cell.move_joints(cell.camera_clear, 1.0))
         before_reset, simulated = view.frames, cell.time
