@@ -61,7 +61,7 @@ class MissionRunner:
             if task.status is TaskStatus.STOPPED:
                 attempt.outcome = "stopped"
                 return report
-            unmet = [str(g) for g in mission.goal if not self.planner.kb.holds(g)]
+            unmet = mission.unmet(self.planner.kb.holds)
             if task.status is TaskStatus.DONE and not unmet:
                 attempt.outcome = "done: the goal holds"
                 report.achieved = True

@@ -1,19 +1,26 @@
 """A PDDL domain as repac needs it, parsed with tarski (stage 3).
 
 :class:`Domain` keeps what the knowledge base, the mission checker and the
-planner need: types with their parents, predicates with argument types, actions
-with typed parameters, preconditions and effects as literals, and the
-requirements the domain declares. It also writes PDDL problem files.
+planner need: types with their parents, constants, predicates with argument
+types, actions with typed parameters, preconditions (the plain literals, and the
+whole formula with ``or``, ``not``, ``=``, ``forall``, ``exists``), effects (plain,
+and conditional ``when`` / ``forall`` ones), the requirements the domain declares
+and the ones its constructs need (``features``). Nothing is silently dropped: a
+construct repac cannot represent (numeric fluents, derived predicates, durative
+actions) is an error naming the file, the line and the token. It also writes PDDL
+problem files.
 """
 
 from __future__ import annotations
 
 import re
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from .description import Literal
 from .errors import PlanningError
+from .formula import FALSE, TRUE, Formula, as_literal, as_literals, atom, conjuncts, requirements
 
 
 @dataclass(frozen=True)
@@ -23,11 +30,38 @@ class Predicate:
 
 
 @dataclass(frozen=True)
+class Effect:
+    """An effect that is not a plain add or delete: ``(when CONDITION LITERAL)``, possibly under
+    ``(forall (VARIABLES) ...)``."""
+
+    literal: Literal
+    condition: Formula = TRUE
+    variables: tuple[tuple[str, str], ...] = ()  # ("?x", type)
+
+    def __str__(self) -> str:
+        text = str(self.literal) if self.condition.op == "true" else f"(when {self.condition} {self.literal})"
+        if self.variables:
+            text = f"(forall ({' '.join(f'{v} - {t}' for v, t in self.variables)}) {text})"
+        return text
+
+
+@dataclass(frozen=True)
 class Action:
+    """An action. ``preconditions`` and ``effects`` are its plain literals (the whole of a STRIPS
+    action); ``precondition`` is the whole precondition formula and ``conditional`` the effects
+    under a condition or a quantifier, so nothing the domain says is lost."""
+
     name: str
     parameters: tuple[tuple[str, str], ...]  # (variable without '?', type)
     preconditions: tuple[Literal, ...]
     effects: tuple[Literal, ...]
+    precondition: Formula = TRUE
+    conditional: tuple[Effect, ...] = ()
+
+    @property
+    def is_strips(self) -> bool:
+        """A conjunction of literals as precondition and only plain effects."""
+        return not self.conditional and as_literals(self.precondition) is not None
 
 
 @dataclass(frozen=True)
@@ -41,6 +75,9 @@ class Domain:
     parents: dict[str, str | None]  # type -> parent type (None for 'object')
     predicates: dict[str, Predicate]
     actions: dict[str, Action]
+    constants: dict[str, str] = field(default_factory=dict)  # constant -> type
+    #: PDDL requirement -> the first construct that needs it, with its action and line
+    features: dict[str, str] = field(default_factory=dict)
     _is_a: dict[tuple[str, str], bool] = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @classmethod
@@ -61,22 +98,32 @@ class Domain:
         if undeclared:  # tarski (and pyperplan) refuse these; say so plainly
             raise PlanningError(f"{source}: parent type(s) {', '.join(undeclared)} used in (:types ...) "
                                 "but not declared there (declare them, e.g. 'location - object')")
+        _refuse_unrepresentable(text, source)
         reader = PDDLReader(raise_on_error=True, strict_with_requirements=False)
         try:
             reader.parse_domain_string(text)
         except Exception as error:  # noqa: BLE001 - tarski raises many kinds; all mean "bad domain"
-            raise PlanningError(f"{source}: not a valid PDDL domain: {error}") from error
+            raise PlanningError(f"{source}: not a valid PDDL domain: {_located(error, text)}") from error
         problem = reader.problem
         language = problem.language
         parents = {sort.name: parent.name if parent is not None else None
                    for sort, parent in language.immediate_parent.items()
-                   if sort.name not in ("Real", "Integer", "Natural", "number")}
+                   if sort.name not in _NUMERIC}
         predicates = {p.name: Predicate(p.name, tuple(s.name for s in p.sort))
                       for p in language.predicates if not p.builtin}
-        actions = {name: _action(action) for name, action in problem.actions.items()}
+        constants = {c.name: c.sort.name for c in language.constants() if c.sort.name not in _NUMERIC}
+        actions, features = {}, {}
+        for name, action in problem.actions.items():
+            where = f"in action {name} ({source}, line {_line_of(text, f'(:action {name}')})"
+            actions[name] = _action(action, where)
+            for requirement, construct in _action_features(actions[name], where).items():
+                features.setdefault(requirement, construct)
+        if re.search(r"\(\s*increase\s*\(\s*total-cost", text, flags=re.I):
+            features.setdefault(":action-costs", f"(increase (total-cost) ...) in {source}")
         match = re.search(r"\(:requirements([^)]*)\)", text, flags=re.I)
         requirements = frozenset(r.lower() for r in (match.group(1).split() if match else ()))
-        return cls(problem.domain_name, source, text, requirements, parents, predicates, actions)
+        return cls(problem.domain_name, source, text, requirements, parents, predicates, actions, constants,
+                   features)
 
     # -- types -------------------------------------------------------------------
     def is_a(self, type_name: str, wanted: str) -> bool:
@@ -117,43 +164,132 @@ class Domain:
                                     f"needs a {wanted} there ({literal})")
 
 
+_NUMERIC = ("Real", "Integer", "Natural", "number")
+#: Constructs of PDDL that tarski reads but repac cannot represent: refused, naming the line.
+_UNREPRESENTABLE = {":derived": "derived predicates", ":durative-action": "durative actions",
+                    "(:functions": "numeric fluents"}
+
+
+def _line_of(text: str, token: str, start: int = 0) -> int:
+    """The 1-based line of the first ``token`` at or after ``start`` (1 when it cannot be found)."""
+    index = text.lower().find(token.lower(), start)
+    return text.count("\n", 0, index) + 1 if index >= 0 else 1
+
+
+def _refuse_unrepresentable(text: str, source: str) -> None:
+    code = re.sub(r";[^\n]*", lambda m: " " * len(m.group()), text)  # comments out, offsets kept
+    for token, what in _UNREPRESENTABLE.items():
+        index = code.lower().find(token)
+        if index < 0:
+            continue
+        if token == "(:functions" and re.fullmatch(r"\(:functions\s*\(total-cost\)\s*(-\s*number\s*)?\)",
+                                                   _balanced(code, index), flags=re.I):
+            continue  # action costs: Fast Downward reads them from the domain text, which is passed on
+        raise PlanningError(f"{source}, line {code.count(chr(10), 0, index) + 1}: {token!r}: {what} are not "
+                            "supported by repac's PDDL reader")
+
+
+def _balanced(text: str, start: int) -> str:
+    depth = 0
+    for index in range(start, len(text)):
+        depth += {"(": 1, ")": -1}.get(text[index], 0)
+        if depth == 0:
+            return text[start:index + 1]
+    return text[start:]
+
+
+def _located(error: Exception, text: str) -> str:
+    """tarski's message, with the line of the element it names when it names one."""
+    message = str(error)
+    name = getattr(error, "name", None)
+    if name is None:
+        found = re.search(r"applying element (\S+?)/\d+", message)  # ArityMismatch
+        name = found.group(1) if found else None
+    if name is None or "line " in message:
+        return message
+    body = text.lower().find("(:action")
+    pattern = re.compile(rf"[(\s]{re.escape(str(name).lower())}[\s)]")
+    found = pattern.search(text.lower(), max(body, 0))
+    line = text.count("\n", 0, found.start()) + 1 if found else None
+    return f"line {line}: {message} (token {name!r})" if line else message
+
+
 def _term(term) -> str:  # tarski terms print as their names; variables keep the '?'
     return str(term.symbol) if hasattr(term, "symbol") else str(term)
 
 
-def _literals(formula) -> tuple[Literal, ...]:
-    from tarski.syntax import Atom, CompoundFormula, Connective, Tautology
+def _formula(formula, where: str) -> Formula:
+    """tarski's formula as a :class:`Formula`; what has no counterpart is an error naming it."""
+    from tarski.syntax import Atom, CompoundFormula, Connective, QuantifiedFormula, Quantifier, Tautology
+    from tarski.syntax.formulas import Contradiction
 
     if formula is None or isinstance(formula, Tautology):
-        return ()
+        return TRUE
+    if isinstance(formula, Contradiction):
+        return FALSE
     if isinstance(formula, Atom):
-        return (Literal(formula.predicate.name, tuple(_term(t) for t in formula.subterms)),)
+        terms = tuple(_term(t) for t in formula.subterms)
+        if formula.predicate.builtin:
+            if str(formula.predicate.name) in ("=", "BuiltinPredicateSymbol.EQ") and len(terms) == 2:
+                return Formula("=", terms=terms)
+            raise PlanningError(f"{where}: the comparison {formula} is not supported")
+        return atom(formula.predicate.name, terms)
     if isinstance(formula, CompoundFormula):
+        children = tuple(_formula(sub, where) for sub in formula.subformulas)
         if formula.connective is Connective.And:
-            return tuple(lit for sub in formula.subformulas for lit in _literals(sub))
-        if formula.connective is Connective.Not and isinstance(formula.subformulas[0], Atom):
-            (atom,) = _literals(formula.subformulas[0])
-            return (Literal(atom.predicate, atom.arguments, True),)
-    raise PlanningError(f"only conjunctions of literals are supported, not {formula}")
+            return Formula("and", children)
+        if formula.connective is Connective.Or:
+            return Formula("or", children)
+        if formula.connective is Connective.Not:
+            return Formula("not", children)
+    if isinstance(formula, QuantifiedFormula):
+        variables = tuple((_term(v), v.sort.name) for v in formula.variables)
+        op = "forall" if formula.quantifier is Quantifier.Forall else "exists"
+        return Formula(op, (_formula(formula.formula, where),), variables=variables)
+    raise PlanningError(f"{where}: the formula {formula} is not supported")
 
 
-def _action(action) -> Action:
-    from tarski.fstrips import AddEffect, DelEffect
+def _effects(effect, where: str, variables: tuple[tuple[str, str], ...] = ()) -> list[Effect]:
+    from tarski.fstrips import AddEffect, DelEffect, UniversalEffect
 
-    effects = []
+    if isinstance(effect, UniversalEffect):
+        inner = tuple((_term(v), v.sort.name) for v in effect.variables)
+        if not isinstance(effect.condition, type(None)) and _formula(effect.condition, where).op != "true":
+            raise PlanningError(f"{where}: a condition on a forall effect is not supported: {effect}")
+        return [e for sub in effect.effects for e in _effects(sub, where, variables + inner)]
+    if isinstance(effect, AddEffect | DelEffect):
+        atom_ = effect.atom
+        literal = Literal(atom_.predicate.name, tuple(_term(t) for t in atom_.subterms), isinstance(effect, DelEffect))
+        return [Effect(literal, _formula(effect.condition, where), variables)]
+    raise PlanningError(f"{where}: the effect {effect} is not supported (only add, delete, when and forall)")
+
+
+def _action(action, where: str) -> Action:
+    precondition = _formula(action.precondition, where)
+    plain, conditional = [], []
     for effect in action.effects:
-        if not isinstance(effect, AddEffect | DelEffect):
-            raise PlanningError(f"action {action.name}: only add and delete effects are supported, not {effect}")
-        atom = effect.atom
-        effects.append(Literal(atom.predicate.name, tuple(_term(t) for t in atom.subterms),
-                               isinstance(effect, DelEffect)))
+        for one in _effects(effect, where):
+            (plain if one.condition.op == "true" and not one.variables else conditional).append(one)
+    literals = [as_literal(part) for part in conjuncts(precondition)]
     parameters = tuple((v.symbol.lstrip("?"), v.sort.name) for v in action.parameters)
-    return Action(action.name, parameters, _literals(action.precondition), tuple(effects))
+    return Action(action.name, parameters, tuple(lit for lit in literals if lit is not None),
+                  tuple(e.literal for e in plain), precondition, tuple(conditional))
+
+
+def _action_features(action: Action, where: str) -> dict[str, str]:
+    found = requirements(action.precondition, where)
+    for effect in action.conditional:
+        if effect.condition.op != "true" or effect.variables:
+            found.setdefault(":conditional-effects", f"{effect} {where}")
+        for requirement, construct in requirements(effect.condition, where).items():
+            found.setdefault(requirement, construct)
+    return found
 
 
 def write_problem(domain: Domain, name: str, objects: dict[str, str], init: list[tuple[str, ...]],
-                  goal: list[Literal]) -> str:
-    """A PDDL problem: ``objects`` name -> type, ``init`` atoms, ``goal`` literals."""
+                  goal: Iterable[Literal | Formula]) -> str:
+    """A PDDL problem: ``objects`` name -> type (not the domain's constants), ``init`` atoms,
+    ``goal`` conjuncts (literals or formulas)."""
     by_type: dict[str, list[str]] = {}
     for obj, type_name in sorted(objects.items()):
         by_type.setdefault(type_name, []).append(obj)

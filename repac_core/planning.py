@@ -1,10 +1,13 @@
 """The task planner (stage 3): KB state + mission goal -> PDDL problem -> backend -> action plan.
 
-Backends are plugins (``repac_register_planners``): a backend says which PDDL
-requirements it supports, and the planner checks the domain against them before
-it runs, so a user sees which requirement is missing rather than a backend's
-stack trace. A plan's actions become steps of the skills of the same name, the
-action's parameters becoming the skill's object parameters by name.
+Backends are plugins (``repac_register_planners``, see :mod:`repac_core.backend`): a
+backend says which PDDL requirements it supports, and the planner checks the domain
+and the goal against them before it runs, naming the construct a backend lacks. A
+plan's actions become steps of the skills the action table binds them to
+(:mod:`repac_core.action_table`; by default the skill of the same name, parameters by
+name). A mission's whole planning, the diagnosis of a failure included, ends within
+the configured ``timeout``: the backend gets most of it, and the diagnosis (relaxed
+reachability, :mod:`repac_core.reachability`) what is left.
 """
 
 from __future__ import annotations
@@ -12,32 +15,27 @@ from __future__ import annotations
 import re
 import tempfile
 import time
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any
 
+from .action_table import ActionBinding, bind_actions, read_action_table
+from .backend import PlannerBackend, missing_requirements
 from .description import Literal
 from .errors import MissionError, NoPlanError, PlannerTimeout, PlanningError, RequirementError
+from .formula import Formula
 from .kb import KnowledgeBase
 from .mission import Mission, load_mission, parse_mission
 from .pddl import Domain, undeclared_parent_types
 from .plan import ActionPlan, parse_plan
+from .reachability import DiagnosisTimeout, unreachable
+
+__all__ = ["PlanResult", "PlannerBackend", "TaskPlanner", "make_task_planner", "parse_action"]
 
 _PDDL_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_-]*$")
-
-
-class PlannerBackend(Protocol):
-    """What a planner plugin provides."""
-
-    name: str
-    #: PDDL requirements the backend can handle, e.g. {":strips", ":typing"}.
-    requirements: frozenset[str]
-    #: Whether every parent type must itself be declared (pyperplan's rule).
-    needs_declared_parents: bool
-
-    def solve(self, domain_file: Path, problem_file: Path, timeout: float) -> list[str]:
-        """The plan as lines ``(action arg ...)``; raises NoPlanError or PlannerTimeout."""
+#: The share of a mission's time limit kept back for the diagnosis of a failure (at most DIAGNOSIS_MAX s).
+DIAGNOSIS_SHARE, DIAGNOSIS_MAX = 0.1, 1.0
 
 
 @dataclass
@@ -60,22 +58,27 @@ class TaskPlanner:
     def __init__(self, kb: KnowledgeBase, backends: Mapping[str, Callable[[dict[str, Any]], PlannerBackend]],
                  describe: Callable[[str], Any], backend: str = "fast_downward",
                  timeout: float = 60.0, workdir: str | Path | None = None,
-                 options: dict[str, dict[str, Any]] | None = None) -> None:
+                 options: dict[str, dict[str, Any]] | None = None,
+                 actions: Mapping[str, ActionBinding] | None = None) -> None:
         self.kb, self.backends, self.describe = kb, backends, describe
         self.default_backend, self.timeout = backend, timeout
         self.workdir = Path(workdir) if workdir else Path(tempfile.mkdtemp(prefix="repac-plan-"))
         self.workdir.mkdir(parents=True, exist_ok=True)
         self.options = options or {}
+        #: action name -> the skill that carries it out (every action of the domain, checked)
+        self.actions = dict(actions) if actions is not None else {
+            name: ActionBinding(name, name, {}) for name in kb.domain.actions}
+        self._lower = {name.lower(): name for name in kb.domain.actions}
         #: A plan file run to look at the world again before replanning (execution monitoring).
         self.refresh: str | None = None
         #: How often a mission is planned and run before the runner gives up.
         self.attempts = 3
 
     def load_mission(self, path: str | Path) -> Mission:
-        return load_mission(path, self.kb.domain, self.kb.objects)
+        return load_mission(path, self.kb.domain, self.kb.known_objects())
 
     def parse_mission(self, data: Any, source: str = "<mission>") -> Mission:
-        return parse_mission(data, self.kb.domain, self.kb.objects, source)
+        return parse_mission(data, self.kb.domain, self.kb.known_objects(), source)
 
     def backend(self, name: str | None = None) -> PlannerBackend:
         """The named backend (default: the configured one); a clear error if missing."""
@@ -87,13 +90,17 @@ class TaskPlanner:
                                 "the repac-planners plugin provides fast_downward and pyperplan)")
         return factory(dict(self.options.get(name, {})))
 
-    def check_backend(self, backend: PlannerBackend, domain: Domain) -> None:
-        """Refuse before running when the domain needs what the backend lacks."""
-        missing = sorted(domain.requirements - backend.requirements)
+    def check_backend(self, backend: PlannerBackend, domain: Domain, mission: Mission | None = None) -> None:
+        """Refuse before running when the domain or the goal needs what the backend lacks."""
+        used = dict(domain.features)
+        for requirement, construct in (mission.features if mission is not None else {}).items():
+            used.setdefault(requirement, construct)
+        missing = missing_requirements(backend, domain.requirements, used)
         if missing:
-            raise RequirementError(f"{domain.source}: requires {', '.join(missing)}, which planner "
-                                   f"{backend.name!r} does not support (it supports "
-                                   f"{', '.join(sorted(backend.requirements))})")
+            needs = "; ".join(f"{requirement} ({why})" for requirement, why in missing)
+            raise RequirementError(f"{domain.source}: planner {backend.name!r} does not support {needs}; it "
+                                   f"supports {', '.join(sorted(backend.requirements))} (choose another backend, "
+                                   "or rewrite the construct)")
         if backend.needs_declared_parents:
             undeclared = undeclared_parent_types(domain.text)
             if undeclared:
@@ -101,48 +108,74 @@ class TaskPlanner:
                                        f"declared; not declared: {', '.join(undeclared)}")
 
     def plan(self, mission: Mission, backend_name: str | None = None) -> PlanResult:
-        """Write the problem, run the backend, and turn its plan into a checked action plan."""
+        """Write the problem, run the backend, and turn its plan into a checked action plan.
+
+        Ends within ``self.timeout`` seconds, a failure's diagnosis included."""
         started = time.perf_counter()
+        deadline = time.monotonic() + self.timeout
         domain = self.kb.domain
         backend = self.backend(backend_name or mission.backend)
-        self.check_backend(backend, domain)
+        self.check_backend(backend, domain, mission)
         bad = sorted(name for name in self.kb.objects if not _PDDL_NAME.match(name))
         if bad:
             raise MissionError(f"object id(s) not usable as PDDL names: {', '.join(bad[:5])}")
-        problem = self.kb.problem(list(mission.goal), _pddl_name(mission.name))
+        problem = self.kb.problem(mission.conjuncts, _pddl_name(mission.name))
         domain_file, problem_file = self.workdir / "domain.pddl", self.workdir / f"{_pddl_name(mission.name)}.pddl"
         domain_file.write_text(domain.text, encoding="utf-8")
         problem_file.write_text(problem, encoding="utf-8")
         written = time.perf_counter()
+        budget = deadline - time.monotonic() - min(DIAGNOSIS_MAX, DIAGNOSIS_SHARE * self.timeout)
         try:
-            lines = backend.solve(domain_file, problem_file, self.timeout)
+            lines = backend.solve(domain_file, problem_file, max(budget, 0.01))
         except NoPlanError as error:
-            unreachable = relaxed_unreachable(domain, self.kb.objects, self.kb.atoms, mission.goal)
-            raise NoPlanError(_unsolvable_message(mission, unreachable), [str(u) for u in unreachable]) from error
+            raise self._diagnosed(mission, deadline, error) from error
         except PlannerTimeout as error:
-            unreachable = relaxed_unreachable(domain, self.kb.objects, self.kb.atoms, mission.goal)
-            if unreachable:
-                raise NoPlanError(_unsolvable_message(mission, unreachable), [str(u) for u in unreachable]) from error
-            raise PlannerTimeout(f"{error}; every goal literal is reachable on its own, so the goal may be "
-                                 "unreachable as a whole (for example fewer bricks of a type than slots to fill)"
-                                 ) from error
+            timeout = PlannerTimeout(f"planner {backend.name!r} found no plan within {self.timeout:g} s (the "
+                                     "mission's time limit; raise [components.planner] timeout or simplify the "
+                                     "mission)")
+            raise self._diagnosed(mission, deadline, timeout) from error
         solved = time.perf_counter()
-        spelled = {name.lower(): name for name in self.kb.objects}  # once, not once per plan line
+        spelled = {name.lower(): name for name in self.kb.known_objects()}  # once, not once per plan line
         actions = [parse_action(line, spelled) for line in lines]
         plan = self.to_plan(mission, actions)
         done = time.perf_counter()
         return PlanResult(mission, backend.name, problem, problem_file, actions, plan, done - started,
                           {"problem": written - started, "backend": solved - written, "plan": done - solved})
 
+    def diagnose(self, mission: Mission, deadline: float | None = None) -> list[Literal | Formula]:
+        """The goal conjuncts no sequence of actions can make true (relaxed reachability)."""
+        return unreachable(self.kb.domain, self.kb.known_objects(), self.kb.atoms, mission.conjuncts, deadline)
+
+    def _diagnosed(self, mission: Mission, deadline: float, error: PlanningError) -> PlanningError:
+        """The failure to raise: which goal literals are unreachable, within the time left."""
+        try:
+            found = self.diagnose(mission, deadline)
+        except DiagnosisTimeout:
+            if isinstance(error, PlannerTimeout):
+                return PlannerTimeout(f"{error} (the time left was too short to find out whether the goal is "
+                                      "reachable at all)")
+            return NoPlanError(f"{mission.source}: mission {mission.name!r} cannot be achieved ({error}); finding "
+                               "the unreachable goal literals did not finish within the time limit", [])
+        if found:
+            return NoPlanError(_unsolvable_message(mission, found), [str(u) for u in found])
+        if isinstance(error, PlannerTimeout):
+            return PlannerTimeout(f"{error}; every goal literal is reachable on its own, so the goal may be "
+                                  "unreachable as a whole (each literal reachable alone but not all together)")
+        return NoPlanError(_unsolvable_message(mission, []), [])
+
     def to_plan(self, mission: Mission, actions: list[tuple[str, tuple[str, ...]]]) -> ActionPlan:
-        """Each action becomes a step of the skill of the same name (parameters by name)."""
+        """Each action becomes a step of the skill it is bound to (parameters mapped)."""
         steps = []
         for index, (name, arguments) in enumerate(actions):
-            action = self.kb.domain.actions.get(name)
+            action = self.kb.domain.actions.get(self._lower.get(name, name))
             if action is None:
                 raise PlanningError(f"the planner returned unknown action {name!r}")
-            steps.append({"id": f"{name}_{index + 1}", "skill": name,
-                          "parameters": {var: value for (var, _), value in zip(action.parameters, arguments, strict=True)}})
+            if len(arguments) != len(action.parameters):
+                raise PlanningError(f"the planner returned ({name} {' '.join(arguments)}), but {action.name} "
+                                    f"takes {len(action.parameters)} argument(s)")
+            binding = self.actions.get(action.name) or ActionBinding(action.name, action.name, {})
+            steps.append({"id": f"{_step_id(action.name)}_{index + 1}", "skill": binding.skill,
+                          "parameters": binding.step(arguments, action)})
         if not steps:  # the goal holds already
             return ActionPlan(mission.name, (), f"plan for {mission.source}", "the goal already holds")
         return parse_plan({"name": mission.name, "description": f"planned for {mission.source}", "steps": steps},
@@ -154,6 +187,10 @@ def _pddl_name(text: str) -> str:
     return name if name[0].isalpha() else f"m-{name}"
 
 
+def _step_id(action: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_]", "_", action)
+
+
 def parse_action(line: str, spelled: Mapping[str, str]) -> tuple[str, tuple[str, ...]]:
     """``(pick_brick b1 table gripper)`` -> name and arguments, with the KB's spelling of ids
     (``spelled`` maps each object id, lower-cased, to its spelling)."""
@@ -163,76 +200,24 @@ def parse_action(line: str, spelled: Mapping[str, str]) -> tuple[str, tuple[str,
     return tokens[0].lower(), tuple(spelled.get(t.lower(), t) for t in tokens[1:])
 
 
-def _unsolvable_message(mission: Mission, unreachable: list[Literal]) -> str:
-    if unreachable:
+def _unsolvable_message(mission: Mission, unreachable_parts: list[Literal | Formula]) -> str:
+    if unreachable_parts:
         return (f"{mission.source}: mission {mission.name!r} cannot be achieved: no sequence of actions can make "
-                f"{', '.join(map(str, unreachable))} true")
+                f"{', '.join(map(str, unreachable_parts))} true")
     return (f"{mission.source}: mission {mission.name!r} cannot be achieved: each goal literal can be reached "
-            "on its own, but not all together (for example fewer bricks of a type than slots to fill)")
+            "on its own, but not all together")
 
 
-def relaxed_unreachable(domain: Domain, objects: Mapping[str, str], atoms: Iterable[tuple[str, ...]],
-                        goal: Iterable[Literal]) -> list[Literal]:
-    """Goal literals that stay false even when delete effects are ignored (so truly unreachable)."""
-    facts = set(atoms)
-    by_type: dict[str, list[str]] = {}
-    for obj, type_name in objects.items():
-        for wanted in domain.parents:
-            if domain.is_a(type_name, wanted):
-                by_type.setdefault(wanted, []).append(obj)
-    changed = True
-    while changed:
-        changed = False
-        for action in domain.actions.values():
-            for binding in _bindings(action, facts, by_type):
-                for effect in action.effects:
-                    if not effect.negated:
-                        atom = (effect.predicate, *(binding.get(a[1:], a) if a.startswith("?") else a
-                                                    for a in effect.arguments))
-                        if atom not in facts:
-                            facts.add(atom)
-                            changed = True
-    return [g for g in goal if not g.negated and (g.predicate, *g.arguments) not in facts]
+def relaxed_unreachable(domain: Domain, objects: Mapping[str, str], atoms, goal) -> list[Literal | Formula]:
+    """Goal conjuncts that stay false even when delete effects are ignored (so truly unreachable)."""
+    return unreachable(domain, objects, atoms, goal)
 
 
-def _bindings(action, facts: set[tuple[str, ...]], by_type: dict[str, list[str]]):
-    """Parameter bindings whose positive preconditions hold in ``facts`` (a simple join)."""
-    positives = [p for p in action.preconditions if not p.negated]
-    types = dict(action.parameters)
-    by_predicate: dict[str, list[tuple[str, ...]]] = {}
-    for fact in facts:
-        by_predicate.setdefault(fact[0], []).append(fact)
-
-    def extend(index: int, binding: dict[str, str]):
-        if index == len(positives):
-            free = [v for v in types if v not in binding]
-            yield from _assign(free, binding, types, by_type)
-            return
-        literal = positives[index]
-        for fact in by_predicate.get(literal.predicate, ()):
-            if len(fact) != len(literal.arguments) + 1:
-                continue
-            new = dict(binding)
-            for argument, value in zip(literal.arguments, fact[1:], strict=True):
-                variable = argument[1:]
-                if new.setdefault(variable, value) != value or value not in by_type.get(types.get(variable, "object"), ()):
-                    break
-            else:
-                yield from extend(index + 1, new)
-
-    yield from extend(0, {})
-
-
-def _assign(free: list[str], binding: dict[str, str], types: dict[str, str], by_type: dict[str, list[str]]):
-    if not free:
-        yield binding
-        return
-    for value in by_type.get(types[free[0]], ()):
-        yield from _assign(free[1:], {**binding, free[0]: value}, types, by_type)
-
-
-def make_task_planner(config: Mapping[str, Any], kb: KnowledgeBase, manager: Any) -> TaskPlanner:
-    """Factory of the ``planner`` component: ``backend``, ``timeout`` (s), ``workdir``, per-backend options."""
+def make_task_planner(config: Mapping[str, Any], kb: KnowledgeBase, manager: Any,
+                      subtypes: Mapping[str, str] | None = None) -> TaskPlanner:
+    """Factory of the ``planner`` component: ``backend``, ``timeout`` (s), ``workdir``, ``refresh``,
+    ``attempts``, ``actions`` (the action table) and per-backend option tables. The action table
+    is checked against the domain and the installed skills here, before any planner runs."""
     unknown = [k for k, v in config.items() if k not in _PLANNER_KEYS and not isinstance(v, dict)]
     if unknown:
         raise PlanningError(f"planner: unknown key(s) {', '.join(sorted(unknown))} "
@@ -244,11 +229,18 @@ def make_task_planner(config: Mapping[str, Any], kb: KnowledgeBase, manager: Any
     if isinstance(timeout, bool) or not isinstance(timeout, int | float) or timeout <= 0:
         raise PlanningError("planner: timeout: must be a positive number of seconds")
     factories = {name: entry.value for name, entry in manager.planners.items()}
-    options = {k: v for k, v in config.items() if isinstance(v, dict)}
-    planner = TaskPlanner(kb, factories, manager.describe, backend, float(timeout), config.get("workdir"), options)
+    options = {k: v for k, v in config.items() if isinstance(v, dict) and k != "actions"}
+    unknown_backends = sorted(set(options) - set(factories))
+    if unknown_backends:
+        raise PlanningError(f"planner: {unknown_backends[0]}: no planner backend of that name is installed "
+                            f"(installed: {', '.join(sorted(factories)) or 'none'})")
+    table = read_action_table(config.get("actions"), kb.domain)
+    actions = bind_actions(kb.domain, table, manager.describe, kb.symbols, subtypes)
+    planner = TaskPlanner(kb, factories, manager.describe, backend, float(timeout), config.get("workdir"), options,
+                          actions)
     planner.refresh = config.get("refresh")
     planner.attempts = int(config.get("attempts", 3))
     return planner
 
 
-_PLANNER_KEYS = {"backend", "timeout", "workdir", "refresh", "attempts"}
+_PLANNER_KEYS = {"backend", "timeout", "workdir", "refresh", "attempts", "actions"}

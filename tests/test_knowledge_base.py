@@ -108,8 +108,8 @@ def test_symbol_maps_are_checked_against_the_domain(domain):
         ({"objects": {"brick": "block"}}, "objects.brick: type 'block' is not in the domain"),
         ({"predicates": {"brick-on": {"link": "on"}}}, "predicates.brick-on: the domain has no predicate"),
         ({"predicates": {"fits": {"flag": "x"}}}, "a 'flag' rule needs a predicate of 1 argument(s), fits has 2"),
-        ({"predicates": {"fits": {"magic": "x"}}}, "expected one of link, flag, linked, unlinked, same"),
-        ({"stuff": {}}, "expected the keys 'objects' and 'predicates'"),
+        ({"predicates": {"fits": {"magic": "x"}}}, "expected one of link, flag, is, linked, unlinked, same, some, none"),
+        ({"stuff": {}}, "expected the keys 'objects', 'constants', 'facts', 'predicates'"),
     ]
     for data, message in cases:
         with pytest.raises(PlanningError, match=message.replace("(", r"\(").replace(")", r"\)")):

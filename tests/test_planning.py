@@ -167,7 +167,8 @@ def test_a_missing_backend_and_unsupported_requirements_are_named(tmp_path):
     negative = Domain.parse((PLANNING / "domain.pddl").read_text().replace(":strips :typing",
                                                                            ":strips :typing :negative-preconditions"),
                             "negative.pddl")
-    with pytest.raises(RequirementError, match="negative.pddl: requires :negative-preconditions, which planner 'pyperplan'"):
+    with pytest.raises(RequirementError, match=r"negative.pddl: planner 'pyperplan' does not support "
+                                               r":negative-preconditions \(declared in \(:requirements"):
         app.planner.check_backend(app.planner.backend("pyperplan"), negative)
     with pytest.raises(PlanningError, match=r"types.pddl: parent type\(s\) location used in \(:types ...\) but not declared"):
         Domain.parse((PLANNING / "domain.pddl").read_text().replace("brick gripper location - object",
