@@ -29,7 +29,7 @@ from .symbols import SymbolMap
 
 #: Skill parameter types that can take a PDDL object's name.
 _NAME_TYPES = ("str", "object", "any")
-WHERE = "[components.planner] actions"
+WHERE = "actions"  # under [components.planner], which the configuration error names
 
 
 @dataclass(frozen=True)

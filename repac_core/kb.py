@@ -60,6 +60,8 @@ class KnowledgeBase:
         with board._lock:
             self._on_changes([Change(ChangeKind.ADDED, o.id, None, o) for o in board])
             self._unsubscribe = board.subscribe(self._on_changes)
+            for rule in self._fixed:  # true of nothing pointing at a subject that may not exist
+                self._recompute(rule.subject, rule)
         self._check_facts()
 
     # -- reading ---------------------------------------------------------------

@@ -64,7 +64,7 @@ class Rule:
 
     predicate: str
     kind: str  # one of RULE_KINDS
-    parameters: tuple[str, ...]  # blackboard parameters read (link: one per value argument)
+    parameters: tuple[str, ...]  # blackboard parameters read (link: one per value argument; is: its keys)
     types: tuple[str, ...]  # the predicate's argument types
     subject: str | None = None  # a fixed blackboard object, not an argument of the predicate
     values: tuple[tuple[str, str], ...] = ()  # is / some / none: (parameter, text) pairs
@@ -201,6 +201,7 @@ def _rule(predicate: str, spec: Any, where: Where, domain: Domain, fail: Callabl
                        + (" (and optionally type: BLACKBOARD_TYPE)" if kind != "is" else ""))
         board_type = value.get("type") if kind != "is" else None
         values = tuple((p, v) for p, v in value.items() if not (kind != "is" and p == "type"))
+        parameters = tuple(p for p, _ in values)
         if kind == "is" and not values:
             raise fail((*where, kind), "expected at least one PARAMETER: VALUE")
     else:
