@@ -88,6 +88,11 @@ def _run(manager: SkillsManager, args: argparse.Namespace) -> int:
 
 
 def _mission(manager: SkillsManager, args: argparse.Namespace) -> int:
+    """Exit status: 0 achieved (or planned, with ``--plan-only``), 1 a task failed or the goal was
+    not reached, 2 bad input (raised: the configuration, mission, domain, symbol map or action
+    table), 3 planning failed (no plan exists, the planner timed out or crashed)."""
+    from .backend import PlannerCrash, PlanningFailure  # stage 3 only
+
     app = Application.from_file(args.config, manager=manager)
     try:
         planner = app.planner
@@ -102,10 +107,19 @@ def _mission(manager: SkillsManager, args: argparse.Namespace) -> int:
             return 0
         app.tasks.on_progress = _StepPrinter()
         report = app.run_mission(mission, args.backend, on_event=lambda text: print(f"-- {text}", flush=True))
+    except (*PlanningFailure, PlannerCrash) as error:
+        kind = {"NoPlanError": "no plan", "PlannerTimeout": "planner timeout"}.get(type(error).__name__,
+                                                                                 "planner crash")
+        print(f"repac: {kind}: {error}", file=sys.stderr)
+        return EXIT_PLANNING_FAILED
     finally:
         app.close()
     print(report.summary())
     return 0 if report.achieved else 1
+
+
+#: ``repac mission``'s status when planning failed (0 ok, 1 task failed, 2 bad input).
+EXIT_PLANNING_FAILED = 3
 
 
 def _domain_generate(manager: SkillsManager, args: argparse.Namespace) -> int:
