@@ -128,3 +128,125 @@ def test_bad_domains_are_refused_naming_the_file(tmp_path):
 def test_undeclared_parent_types_are_found():
     assert undeclared_parent_types("(:types slot area - location brick)") == ["location"]
     assert undeclared_parent_types("(:types brick location - object slot - location)") == []
+
+
+BLOCKS = """(define (domain blocks)
+  (:requirements :strips :typing)
+  (:types block station - object robot - station)
+  (:constants home - station)
+  (:predicates (on ?x - block ?y - block) (yes ?x - block) (at ?x - block ?s - station ?z - block)
+               (handempty) (clear ?x - block) (mounted ?b - block) (busy) (waiting) (idle))
+  (:action noop :parameters (?x - block) :precondition (handempty) :effect (yes ?x)))"""
+
+
+@pytest.fixture
+def blocks():
+    return Domain.parse(BLOCKS, "blocks.pddl")
+
+
+def test_every_word_of_a_symbol_map_stays_a_name_and_errors_name_the_line(tmp_path, blocks):
+    path = tmp_path / "symbols.yaml"
+    path.write_text("objects:\n  block: block\npredicates:\n  on: {link: on}\n  yes: {flag: no}\n"
+                    "  clear: {unlinked: on}\n")
+    symbols = SymbolMap.read(path, blocks)
+    assert set(symbols.rules) == {"on", "yes", "clear"}  # not True: YAML 1.1 would have read on/yes as booleans
+    assert symbols.rules["on"].parameter == "on" and symbols.rules["yes"].parameter == "no"
+    path.write_text("objects:\n  block: block\npredicates:\n  on: {link: on}\n\n  yes: {link: on}\n")
+    with pytest.raises(PlanningError, match=r"symbols.yaml, line 6: predicates.yes: a 'link' rule needs a "
+                                            r"predicate of 2 argument\(s\), yes has 1 \(block\)"):
+        SymbolMap.read(path, blocks)
+    path.write_text("objects:\n  block: blok\n")
+    with pytest.raises(PlanningError, match=r"symbols.yaml, line 2: objects.block: type 'blok' is not in the domain"):
+        SymbolMap.read(path, blocks)
+    path.write_text("predicates:\n  on: {link: on}\n  on: {link: under}\n")
+    with pytest.raises(PlanningError, match=r"symbols.yaml: line 3: key 'on' given twice"):
+        SymbolMap.read(path, blocks)
+    path.write_text("predicates:\n  on: {link: [on\n")
+    with pytest.raises(PlanningError, match=r"symbols.yaml: line \d+: not valid YAML"):
+        SymbolMap.read(path, blocks)
+
+
+def test_0_ary_and_n_ary_facts_constants_and_static_facts(blocks):
+    data = {"objects": {"block": "block", "robot": "robot"}, "constants": {"dock": "station"},
+            "facts": ["(on b1 b2)"],
+            "predicates": {"at": {"link": ["station", "beside"]},        # 3-ary: (at ?x ?s ?z)
+                           "handempty": {"object": "hand", "unlinked": "held_by"},  # 0-ary from a link
+                           "busy": {"object": "arm", "flag": "busy"},        # 0-ary from a parameter
+                           "waiting": {"some": {"type": "block", "state": "waiting"}},  # 0-ary query
+                           "idle": {"none": {"state": "working"}},
+                           "mounted": {"object": "arm", "link": "tool"},     # 1-ary from a named object
+                           "clear": {"is": {"state": "clear"}}}}
+    symbols = SymbolMap.parse(data, blocks, "symbols.yaml")
+    board = Blackboard()
+    with board.transaction() as tx:
+        tx.add("arm", "machine", busy=False, tool="b1")
+        tx.add("r1", "robot")
+        tx.add("b1", "block", station="r1", beside="b2", state="clear")
+        tx.add("b2", "block", station="home", beside="b1", state="waiting")
+    kb = KnowledgeBase(blocks, symbols, board, facts=[parse_literal("(yes b2)")])
+    assert kb.objects == {"dock": "station", "r1": "robot", "b1": "block", "b2": "block"}
+    assert kb.known_objects()["home"] == "station"  # the domain's constant
+    expected = {("at", "b1", "r1", "b2"), ("at", "b2", "home", "b1"), ("handempty",), ("waiting",), ("idle",),
+                ("mounted", "b1"), ("clear", "b1"), ("on", "b1", "b2"), ("yes", "b2")}
+    assert kb.atoms == expected
+    board.update("b1", held_by="hand", state="working")
+    board.update("arm", busy=True, tool=None)
+    board.update("b2", state="done")
+    assert kb.atoms == expected - {("handempty",), ("waiting",), ("idle",), ("mounted", "b1"), ("clear", "b1")} \
+        | {("busy",)}
+    fresh = KnowledgeBase(blocks, symbols, board, facts=[parse_literal("(yes b2)")])
+    assert fresh.atoms == kb.atoms
+    kb.apply([parse_literal(t) for t in ("(not (busy))", "(mounted b2)", "(clear b2)", "(at b1 home b2)")])
+    assert board.get("arm")["busy"] is False and board.get("arm")["tool"] == "b2"
+    assert board.get("b2")["state"] == "clear" and board.get("b1")["station"] == "home"
+    kb.apply([parse_literal("(not (clear b2))")])
+    assert board.get("b2")["state"] is None
+    with pytest.raises(PlanningError, match=r"effect\(s\) \(handempty\) did not follow"):
+        kb.apply([parse_literal("(handempty)")])
+
+
+def test_static_facts_and_constants_are_checked(blocks):
+    board = Blackboard()
+    board.add("b1", "block")
+    for data, message in [
+        ({"facts": ["(on b1)"]}, r"symbols.yaml: facts.0: on takes 2 argument\(s\), got 1"),
+        ({"facts": ["(onn b1 b1)"]}, "facts.0: unknown predicate 'onn'"),
+        ({"facts": ["(not (on b1 b1))"]}, "expected a ground atom"),
+        ({"constants": {"dock": "pier"}}, "constants.dock: type 'pier' is not in the domain"),
+        ({"predicates": {"busy": {"object": "arm", "same": "x"}}}, "predicates.busy.object: a 'same' rule takes no object"),
+        ({"predicates": {"handempty": {"flag": "x"}}}, r"a 'flag' rule needs a predicate of 1 argument\(s\), handempty has 0"),
+        ({"predicates": {"on": {"link": "x"}}, "facts": ["(on b1 b1)"]}, "follows from the blackboard"),
+    ]:
+        with pytest.raises(PlanningError, match=message):
+            SymbolMap.parse({"objects": {"block": "block"}, **data}, blocks, "symbols.yaml")
+    symbols = SymbolMap.parse({"objects": {"block": "block"}, "facts": ["(on b1 b9)"]}, blocks, "symbols.yaml")
+    with pytest.raises(PlanningError, match=r"static fact \(on b1 b9\): unknown object 'b9'"):
+        KnowledgeBase(blocks, symbols, board)
+
+
+def test_the_kitting_map_stays_equal_to_a_fresh_derivation_after_random_changes():
+    import sys
+
+    sys.path.insert(0, str(ROOT / "tests" / "data" / "kitting"))
+    import kitting_cell as cell
+
+    domain = Domain.read(cell.DOMAIN)
+    symbols = SymbolMap.read(cell.SYMBOLS, domain)
+    rng = random.Random(3)
+    board = Blackboard()
+    cell.seed(board, 8)
+    kb = KnowledgeBase(domain, symbols, board)
+    places = ["conveyor_1", "hand", "slot_0", "slot_3", None, "rack", "flange"]
+    for _ in range(300):
+        target = rng.choice([f"part_{rng.randrange(10)}", "tool_vacuum", "tool_fingers", "robot", "slot_1"])
+        if target not in board:
+            board.add(target, "part", part_kind=rng.choice(cell.KINDS), grip="vacuum", location="conveyor_1")
+        elif rng.random() < 0.1 and target.startswith("part"):
+            board.remove(target)
+        elif target == "robot":
+            board.update("robot", tool=rng.choice(["tool_vacuum", "tool_fingers", None, "part_1"]))
+        else:
+            board.update(target, location=rng.choice(places), grip=rng.choice(["vacuum", "fingers"]))
+        fresh = KnowledgeBase(domain, symbols, board)
+        assert kb.atoms == fresh.atoms and kb.objects == fresh.objects
+        fresh.close()

@@ -216,3 +216,141 @@ def test_an_optimal_search_on_request(tmp_path):
     assert len(result.plan.steps) == 6  # the shortest plan: one pick and one place per slot
     with pytest.raises(PlanningError, match="fast_downward: unknown search 'fastest'"):
         _app(tmp_path, fast_downward={"search": "fastest"})[0].planner.backend()
+
+
+ADL = """(define (domain cell)
+  (:requirements :adl :typing)
+  (:types thing place - object bin - place)
+  (:constants dock - place)
+  (:predicates (at ?t - thing ?p - place) (open ?p - place) (sealed) (heavy ?t - thing))
+  (:action move
+    :parameters (?t - thing ?from - place ?to - place)
+    :precondition (and (at ?t ?from) (not (= ?from ?to)) (or (open ?to) (= ?to dock))
+                       (forall (?b - bin) (not (sealed))) (exists (?p - place) (open ?p)))
+    :effect (and (at ?t ?to) (not (at ?t ?from))
+                 (when (heavy ?t) (sealed))
+                 (forall (?b - bin) (when (at ?t ?b) (open ?b))))))"""
+
+
+def test_the_reader_keeps_every_construct_and_says_what_each_needs():
+    domain = Domain.parse(ADL, "cell.pddl")
+    move = domain.actions["move"]
+    assert domain.constants == {"dock": "place"} and not move.is_strips
+    assert str(move.precondition).startswith("(and (at ?t ?from) (not (= ?from ?to)) (or (open ?to) (= ?to dock))")
+    assert [str(e) for e in move.conditional] == ["(when (heavy ?t) (sealed))",
+                                                  "(forall (?b - bin) (when (at ?t ?b) (open ?b)))"]
+    assert [str(e) for e in move.effects] == ["(at ?t ?to)", "(not (at ?t ?from))"]
+    assert set(domain.features) == {":equality", ":disjunctive-preconditions", ":universal-preconditions",
+                                    ":existential-preconditions", ":conditional-effects", ":negative-preconditions"}
+    assert domain.features[":conditional-effects"] == "(when (heavy ?t) (sealed)) in action move (cell.pddl, line 6)"
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    (ADL.replace("(:predicates", "(:functions (weight ?t - thing))\n  (:predicates"),
+     r"cell.pddl, line 5: '\(:functions': numeric fluents are not supported"),
+    (ADL.replace("(:action move", "(:derived (sealed) (open dock))\n  (:action move"),
+     r"cell.pddl, line 6: ':derived': derived predicates are not supported"),
+    (ADL.replace("(sealed))\n", "(seald))\n"), r"cell.pddl: not a valid PDDL domain: line 11: .*\(token 'seald'\)"),
+    (ADL.replace("(open ?to)", "(open ?to ?to)"), r"line 8: Arity mismatch .* \(token 'open'\)"),
+    (ADL.replace("(:action move", "(action move"), r"cell.pddl: not a valid PDDL domain: line 6:\d+"),
+])
+def test_a_domain_repac_cannot_represent_is_refused_naming_line_and_token(text, message):
+    with pytest.raises(PlanningError, match=message):
+        Domain.parse(text, "cell.pddl")
+
+
+def test_what_a_backend_lacks_is_refused_naming_the_construct(tmp_path):
+    app, _ = _app(tmp_path)
+    domain = Domain.parse(ADL.replace(":adl :typing", ":strips :typing"), "cell.pddl")
+    with pytest.raises(RequirementError, match=r"cell.pddl: planner 'pyperplan' does not support "
+                                               r":conditional-effects \(needed by \(when \(heavy \?t\) \(sealed\)\) "
+                                               r"in action move \(cell.pddl, line 6\)\)"):
+        app.planner.check_backend(app.planner.backend("pyperplan"), domain)
+    app.planner.check_backend(app.planner.backend("fast_downward"), domain)  # Fast Downward reads it all
+    app.close()
+
+
+def test_a_crash_of_the_planner_process_has_its_own_error(tmp_path):
+    from repac_planners.backends import Pyperplan
+
+    from repac_core.backend import PlannerCrash
+
+    domain, problem = tmp_path / "d.pddl", tmp_path / "p.pddl"
+    domain.write_text("(define (domain d) (:requirements :strips) (:predicates (p) (q))\n"
+                      " (:action a :parameters () :precondition (not (p)) :effect (q)))")
+    problem.write_text("(define (problem x) (:domain d) (:init) (:goal (q)))")
+    with pytest.raises(PlannerCrash, match=r"planner 'pyperplan' crashed \(exit 1\); its last output:"):
+        Pyperplan().solve(domain, problem, 30)  # unchecked: pyperplan itself fails on (not (p))
+
+
+def _simulate(domain: Domain, atoms, lines: list[str]) -> set:
+    """A STRIPS plan applied to ``atoms``, every precondition checked (the test's own validator)."""
+    state = set(atoms)
+    for line in lines:
+        name, *arguments = line.strip("()").split()
+        action = domain.actions[name]
+        binding = {f"?{v}": a for (v, _), a in zip(action.parameters, arguments, strict=True)}
+        for literal in action.preconditions:
+            atom = (literal.predicate, *(binding.get(a, a) for a in literal.arguments))
+            assert (atom in state) != literal.negated, f"{line}: {literal} does not hold"
+        for literal in sorted(action.effects, key=lambda e: not e.negated):
+            atom = (literal.predicate, *(binding.get(a, a) for a in literal.arguments))
+            (state.discard if literal.negated else state.add)(atom)
+    return state
+
+
+@pytest.mark.parametrize("search", ["lama", "seq-sat-fdss-2023", "lama-first"])
+def test_every_fast_downward_alias_honours_the_time_limit_and_anytime_ones_return_their_best_plan(tmp_path, search):
+    app, _ = _app(tmp_path, bricks=("2x2", "2x4") * 6, slots=("2x4", "2x2") * 6, timeout=4,
+                  fast_downward={"search": search})
+    mission = app.planner.parse_mission(REFILL)
+    result = app.planner.plan(mission)  # lama and the portfolio improve their plan until the limit, then answer
+    kb = app.planner.kb
+    state = _simulate(kb.domain, kb.atoms, [f"({n} {' '.join(a)})" for n, a in result.actions])
+    assert all((g.predicate, *g.arguments) in state for g in mission.goal)
+    assert len(result.plan.steps) == 24
+    app.close()
+    assert not _planner_processes(), "the time limit leaves no planner process behind"
+
+
+def test_fast_downward_exit_codes_read_as_the_driver_documents_them():
+    from repac_planners.backends import FastDownward, Finished
+
+    from repac_core.backend import PlannerCrash
+
+    backend = FastDownward()
+    plan = ["(a)"]
+    for code in (0, 1, 2, 3):  # a plan was found (and then memory or time ran out)
+        assert backend._read(Finished(code, "", False), plan, 1) == plan
+    assert backend._read(Finished(-15, "", True), plan, 1) == plan  # ended at the limit with a plan so far
+    for code, error, message in [(10, NoPlanError, "unsolvable"), (11, NoPlanError, "unsolvable"),
+                                 (12, NoPlanError, "incomplete"), (23, PlannerTimeout, "within 1 s"),
+                                 (21, PlannerTimeout, "within 1 s"), (232, PlannerTimeout, "within 1 s"),
+                                 (22, PlannerCrash, "out of memory"), (31, PlanningError, "refused its input"),
+                                 (35, PlannerCrash, "crashed"), (-11, PlannerCrash, "killed by signal 11"),
+                                 (0, PlannerCrash, "reported a plan but wrote none")]:
+        with pytest.raises(error, match=message):
+            backend._read(Finished(code, "last line", False), None, 1)
+
+
+def test_a_half_second_limit_ends_the_mission_planner_and_diagnosis_included(tmp_path):
+    app, _ = _app(tmp_path, bricks=("2x2",) * 60, slots=("2x2",) * 61, timeout=0.5)
+    with pytest.raises(PlanningError) as caught:  # a timeout, or the planner proving it first: both end it
+        app.planner.plan(app.planner.parse_mission(REFILL))
+    app.close()
+    assert isinstance(caught.value, NoPlanError | PlannerTimeout), caught.value
+    assert not _planner_processes()
+
+
+def test_the_diagnosis_handles_negated_goal_literals(tmp_path):
+    app, _ = _app(tmp_path)
+    planner = app.planner
+    reachable = planner.parse_mission({"goal": ["(not (brick-at brick_0 table))", "(slot-filled slot_0)"]})
+    assert planner.diagnose(reachable) == []
+    static = planner.parse_mission({"goal": ["(not (fits brick_0 slot_0))", "(not (gripper-free gripper))"]},
+                                   source="m.yaml")
+    assert [str(u) for u in planner.diagnose(static)] == ["(not (fits brick_0 slot_0))"]
+    with pytest.raises(NoPlanError, match=r"m.yaml: mission 'mission' cannot be achieved: no sequence of actions "
+                                          r"can make \(not \(fits brick_0 slot_0\)\) true"):
+        planner.plan(static, "fast_downward")
+    app.close()
