@@ -35,7 +35,7 @@ __all__ = ["PlanResult", "PlannerBackend", "TaskPlanner", "make_task_planner", "
 
 _PDDL_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_-]*$")
 #: The share of a mission's time limit kept back for the diagnosis of a failure (at most DIAGNOSIS_MAX s).
-DIAGNOSIS_SHARE, DIAGNOSIS_MAX = 0.1, 1.0
+DIAGNOSIS_SHARE, DIAGNOSIS_MAX = 0.25, 1.0
 
 
 @dataclass

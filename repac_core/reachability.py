@@ -74,16 +74,36 @@ class _Task:
         self.deletable: set[Atom] = set()
         self.index: dict[tuple[str, int, str], list[Atom]] = {}
         self.by_predicate: dict[str, list[Atom]] = {}
+        #: predicates a join reads (the others need no index: only the goal asks for them)
+        self.joined: dict[str, list[tuple[set[str] | str, ...]]] = {}  # predicate -> argument sets joined on
+        for action in domain.actions.values():
+            types = {f"?{v}": t for v, t in action.parameters}
+            for part in conjuncts(action.precondition):
+                if part.op == "atom":
+                    lit = part.literal
+                    self.joined.setdefault(lit.predicate, []).append(tuple(
+                        self.typed.get(types.get(a, "object"), set()) if a.startswith("?") else a
+                        for a in lit.arguments))
         for fact in self.facts:
             self._index(fact)
+        self.grew = False  # whether a round added a fact
         self.static = set(domain.predicates) - {e.literal.predicate for a in domain.actions.values()
                                                 for e in _all_effects(a)}
         self.ticks = 0
 
     def _index(self, fact: Atom) -> None:
-        self.by_predicate.setdefault(fact[0], []).append(fact)
+        predicate = fact[0]
+        if predicate not in self.joined:
+            return  # no precondition reads it
+        self.by_predicate.setdefault(predicate, []).append(fact)
+        index = self.index
         for position, value in enumerate(fact[1:]):
-            self.index.setdefault((fact[0], position, value), []).append(fact)
+            key = (predicate, position, value)
+            found = index.get(key)
+            if found is None:
+                index[key] = [fact]
+            else:
+                found.append(fact)
 
     def tick(self) -> None:
         self.ticks += 1
@@ -93,6 +113,7 @@ class _Task:
     def add(self, fact: Atom, new: set[Atom]) -> None:
         if fact not in self.facts:
             self.facts.add(fact)
+            self.grew = True
             new.add(fact)
 
     # -- relaxed evaluation --------------------------------------------------------------
@@ -126,29 +147,51 @@ class _Task:
     def bindings(self, action: Action, positives: list[Literal], seed: int | None,
                  delta: Mapping[str, list[Atom]] | None) -> Iterator[Binding]:
         """Bindings of the action's parameters satisfying ``positives``; with ``seed``, the
-        literal at that index matched against ``delta`` only (the semi-naive step)."""
+        literal at that index matched against ``delta`` only (the semi-naive step). The other
+        literals are joined most selective first: a fully bound one is a membership test, a
+        partly bound one a look-up in the (predicate, position, value) index."""
         types = {f"?{v}": t for v, t in action.parameters}
-        order = list(range(len(positives)))
-        if seed is not None:
-            order.remove(seed)
-            order.insert(0, seed)
 
-        def extend(step: int, binding: Binding) -> Iterator[Binding]:
+        def extend(remaining: tuple[int, ...], binding: Binding) -> Iterator[Binding]:
             self.tick()
-            if step == len(order):
+            if not remaining:
                 yield from self._free(action, types, binding)
                 return
-            literal = positives[order[step]]
-            if step == 0 and seed is not None:
-                candidates: Iterable[Atom] = delta.get(literal.predicate, ())
-            else:
-                candidates = self._candidates(literal, binding)
+            chosen, candidates = self._most_selective(positives, remaining, binding)
+            rest = tuple(i for i in remaining if i != chosen)
+            literal = positives[chosen]
+            if candidates is None:  # fully bound: a membership test
+                if _ground(literal, binding) in self.facts:
+                    yield from extend(rest, binding)
+                return
             for fact in candidates:
                 new = self._match(literal, fact, binding, types)
                 if new is not None:
-                    yield from extend(step + 1, new)
+                    yield from extend(rest, new)
 
-        yield from extend(0, {})
+        everything = tuple(range(len(positives)))
+        if seed is None:
+            yield from extend(everything, {})
+            return
+        literal = positives[seed]
+        for fact in delta.get(literal.predicate, ()):
+            new = self._match(literal, fact, {}, types)
+            if new is not None:
+                yield from extend(tuple(i for i in everything if i != seed), new)
+
+    def _most_selective(self, positives: list[Literal], remaining: tuple[int, ...],
+                        binding: Binding) -> tuple[int, list[Atom] | None]:
+        best, best_list = remaining[0], None
+        best_size = float("inf")
+        for index in remaining:
+            literal = positives[index]
+            values = [binding.get(a) if a.startswith("?") else a for a in literal.arguments]
+            if all(v is not None for v in values):
+                return index, None
+            found = self._candidates(literal, binding)
+            if len(found) < best_size:
+                best, best_list, best_size = index, found, len(found)
+        return best, best_list
 
     def _candidates(self, literal: Literal, binding: Binding) -> list[Atom]:
         best: list[Atom] | None = None
@@ -161,22 +204,26 @@ class _Task:
         return best if best is not None else self.by_predicate.get(literal.predicate, [])
 
     def _match(self, literal: Literal, fact: Atom, binding: Binding, types: Mapping[str, str]) -> Binding | None:
-        if len(fact) != len(literal.arguments) + 1:
+        arguments = literal.arguments
+        if len(fact) != len(arguments) + 1:
             return None
-        new = binding
-        for argument, value in zip(literal.arguments, fact[1:], strict=True):
-            if not argument.startswith("?"):
+        new: Binding | None = None
+        for position, argument in enumerate(arguments):
+            value = fact[position + 1]
+            if argument[0] != "?":
                 if argument != value:
                     return None
                 continue
-            bound = new.get(argument)
+            bound = binding.get(argument) if new is None else new.get(argument)
             if bound is None:
                 if value not in self.typed.get(types.get(argument, "object"), ()):
                     return None
-                new = {**new, argument: value}
+                if new is None:
+                    new = dict(binding)
+                new[argument] = value
             elif bound != value:
                 return None
-        return new
+        return binding if new is None else new
 
     def _free(self, action: Action, types: Mapping[str, str], binding: Binding) -> Iterator[Binding]:
         free = [v for v in types if v not in binding]
@@ -207,7 +254,8 @@ class _Task:
 
 
 def _ground(literal: Literal, binding: Binding) -> Atom:
-    return (literal.predicate, *(binding.get(a, a) for a in literal.arguments))
+    arguments = literal.arguments
+    return (literal.predicate, *map(binding.get, arguments, arguments))
 
 
 def _all_effects(action: Action) -> Iterator:
@@ -215,6 +263,154 @@ def _all_effects(action: Action) -> Iterator:
 
     yield from (Effect(e) for e in action.effects)
     yield from action.conditional
+
+
+class _Strips:
+    """A STRIPS action compiled for fast joins: parameters by position, literals as
+    (predicate, argument specs), a static join order per seed literal."""
+
+    def __init__(self, action: Action, task: _Task) -> None:
+        self.name = action.name
+        names = [f"?{v}" for v, _ in action.parameters]
+        self.arity = len(names)
+        self.types = [task.typed.get(t, set()) for _, t in action.parameters]
+        self.domains = [task.by_type.get(t, []) for _, t in action.parameters]
+        position = {n: i for i, n in enumerate(names)}
+
+        def spec(literal: Literal) -> tuple[str, tuple[int | str, ...]]:
+            return literal.predicate, tuple(position.get(a, a) if a.startswith("?") else a for a in literal.arguments)
+
+        self.positives = [spec(lit) for lit in action.preconditions if not lit.negated]
+        #: add effects, and whether a precondition can ever match what they add (by the types:
+        #: a part put into a kit slot can never be taken from a conveyor): only those join
+        self.adds = [(*spec(e), self._joinable(e, action, task)) for e in action.effects if not e.negated]
+        self.deletes = [spec(e) for e in action.effects if e.negated]
+        static = task.static
+        self.static_negatives = [spec(lit) for lit in action.preconditions if lit.negated and lit.predicate in static]
+        self.orders = {seed: self._order(seed) for seed in range(len(self.positives))}
+        self.full = self._order(None)
+
+    @staticmethod
+    def _joinable(effect: Literal, action: Action, task: _Task) -> bool:
+        types = {f"?{v}": t for v, t in action.parameters}
+        produced = [task.typed.get(types[a], set()) if a.startswith("?") else {a} for a in effect.arguments]
+        return any(len(signature) == len(produced) and all(
+            (w in p) if isinstance(w, str) else not p.isdisjoint(w) for p, w in zip(produced, signature, strict=True))
+            for signature in task.joined.get(effect.predicate, ()))
+
+    def _order(self, seed: int | None) -> list[tuple[int, int | None]]:
+        """(literal, position to look up by or None for a membership test) after the seed."""
+        bound = set(a for a in self.positives[seed][1] if isinstance(a, int)) if seed is not None else set()
+        left = [i for i in range(len(self.positives)) if i != seed]
+        order = []
+        while left:
+            def score(i: int) -> tuple[int, int]:
+                args = [a for a in self.positives[i][1] if isinstance(a, int)]
+                return (sum(a not in bound for a in args) == 0, sum(a in bound for a in args) or -len(args))
+            best = max(left, key=score)
+            left.remove(best)
+            args = self.positives[best][1]
+            if all(not isinstance(a, int) or a in bound for a in args):
+                order.append((best, None))
+            else:
+                lookup = next((p for p, a in enumerate(args) if not isinstance(a, int) or a in bound), -1)
+                order.append((best, lookup))
+            bound |= {a for a in args if isinstance(a, int)}
+        return order
+
+    def run(self, task: _Task, seed: int | None, delta: Mapping[str, list[Atom]] | None,
+            done: set[tuple[str, ...]], new: set[Atom]) -> None:
+        values: list[str | None] = [None] * self.arity
+        positives, facts, index, by_predicate = self.positives, task.facts, task.index, task.by_predicate
+        order = self.full if seed is None else self.orders[seed]
+        types = self.types
+
+        def bind(args: tuple[int | str, ...], fact: Atom) -> list[int] | None:
+            if len(fact) != len(args) + 1:
+                return None
+            set_now = []
+            for k, a in enumerate(args):
+                value = fact[k + 1]
+                if isinstance(a, int):
+                    current = values[a]
+                    if current is None:
+                        if value not in types[a]:
+                            break
+                        values[a] = value
+                        set_now.append(a)
+                    elif current != value:
+                        break
+                elif a != value:
+                    break
+            else:
+                return set_now
+            for a in set_now:
+                values[a] = None
+            return None
+
+        def step(k: int) -> None:
+            task.tick()
+            if k == len(order):
+                self._complete(task, values, done, new)
+                return
+            literal, lookup = order[k]
+            predicate, args = positives[literal]
+            if lookup is None:
+                if (predicate, *(values[a] if isinstance(a, int) else a for a in args)) in facts:
+                    step(k + 1)
+                return
+            if lookup < 0:
+                candidates = by_predicate.get(predicate, ())
+            else:
+                a = args[lookup]
+                candidates = index.get((predicate, lookup, values[a] if isinstance(a, int) else a), ())
+            for fact in candidates:
+                set_now = bind(args, fact)
+                if set_now is not None:
+                    step(k + 1)
+                    for a in set_now:
+                        values[a] = None
+
+        if seed is None:
+            step(0)
+            return
+        predicate, args = positives[seed]
+        for fact in delta.get(predicate, ()):
+            set_now = bind(args, fact)
+            if set_now is not None:
+                step(0)
+                for a in set_now:
+                    values[a] = None
+
+    def _complete(self, task: _Task, values: list[str | None], done: set[tuple[str, ...]], new: set[Atom]) -> None:
+        if None not in values:
+            self._fire(task, tuple(values), done, new)
+            return
+        free = [i for i, v in enumerate(values) if v is None]
+        for combo in product(*(self.domains[i] for i in free)):
+            filled = list(values)
+            for i, v in zip(free, combo, strict=True):
+                filled[i] = v
+            self._fire(task, tuple(filled), done, new)
+
+    def _fire(self, task: _Task, key: tuple, done: set[tuple[str, ...]], new: set[Atom]) -> None:
+        if key in done:
+            return
+        for predicate, args in self.static_negatives:
+            if (predicate, *[key[a] if isinstance(a, int) else a for a in args]) in task.facts:
+                return
+        done.add(key)
+        facts = task.facts
+        for predicate, args, joinable in self.adds:
+            atom = (predicate, *[key[a] if isinstance(a, int) else a for a in args])
+            if atom not in facts:
+                facts.add(atom)
+                task.grew = True
+                if joinable:
+                    new.add(atom)
+        deletable = task.deletable
+        for predicate, args in self.deletes:
+            deletable.add((predicate, *[key[a] if isinstance(a, int) else a for a in args]))
 
 
 def relaxed_reachable(domain: Domain, objects: Mapping[str, str], atoms: Iterable[Atom],
@@ -226,25 +422,31 @@ def relaxed_reachable(domain: Domain, objects: Mapping[str, str], atoms: Iterabl
         parts = conjuncts(action.precondition)
         positives = [p.literal for p in parts if p.op == "atom"]
         rest = [p for p in parts if p.op != "atom"]
-        plans.append((action, positives, rest))
+        compiled = _Strips(action, task) if action.is_strips and positives else None
+        plans.append((action, positives, rest, compiled))
     fired: dict[str, set[tuple[str, ...]]] = {a.name: set() for a in domain.actions.values()}
     delta: dict[str, list[Atom]] | None = None
     while True:
-        new: set[Atom] = set()
+        new: set[Atom] = set()  # facts added this round that a precondition may join on
         deletable = len(task.deletable)
-        for action, positives, rest in plans:
-            naive = delta is None or rest or action.conditional or not positives
-            seeds = [None] if naive else [i for i, p in enumerate(positives) if p.predicate in delta]
-            for seed in seeds:
-                for binding in task.bindings(action, positives, seed, None if naive else delta):
-                    key = tuple(binding[f"?{v}"] for v, _ in action.parameters)
-                    if key in fired[action.name] and not action.conditional:
-                        continue
-                    if rest and not all(task.holds(r, binding) for r in rest):
-                        continue
-                    fired[action.name].add(key)
-                    task.fire(action, binding, new)
-        if not new and len(task.deletable) == deletable:
+        task.grew = False
+        for action, positives, rest, compiled in plans:
+            done = fired[action.name]
+            if compiled is not None:
+                seeds = [None] if delta is None else [i for i, p in enumerate(positives) if p.predicate in delta]
+                for seed in seeds:
+                    compiled.run(task, seed, delta, done, new)
+                continue
+            variables = [f"?{v}" for v, _ in action.parameters]
+            for binding in task.bindings(action, positives, None, None):  # naive: conditions may change
+                key = tuple(map(binding.__getitem__, variables))
+                if key in done and not action.conditional:
+                    continue
+                if rest and not all(task.holds(r, binding) for r in rest):
+                    continue
+                done.add(key)
+                task.fire(action, binding, new)
+        if not task.grew and len(task.deletable) == deletable:
             break
         for fact in new:
             task._index(fact)

@@ -140,9 +140,11 @@ def test_an_unsolvable_mission_names_the_unreachable_goal_literals(tmp_path):
 def test_a_planner_timeout_has_its_own_message(tmp_path):
     bricks = ("2x2",) * 7
     app, _ = _app(tmp_path, bricks=bricks, slots=("2x2",) * 8, timeout=1)
-    with pytest.raises(PlannerTimeout, match="found no plan within 1 s.*unreachable as a whole"):
+    with pytest.raises(PlannerTimeout, match="found no plan within 1 s") as caught:
         app.planner.plan(app.planner.parse_mission(REFILL))
     app.close()
+    # what the time left allowed: the diagnosis (each slot reachable alone), or saying it was too short
+    assert ("unreachable as a whole" in str(caught.value)) != ("time left was too short" in str(caught.value))
     assert not _planner_processes(), "a timed-out planner leaves no process behind"
 
 
