@@ -304,7 +304,7 @@ class _Strips:
         left = [i for i in range(len(self.positives)) if i != seed]
         order = []
         while left:
-            def score(i: int) -> tuple[int, int]:
+            def score(i: int, bound: set[int] = bound) -> tuple[int, int]:
                 args = [a for a in self.positives[i][1] if isinstance(a, int)]
                 return (sum(a not in bound for a in args) == 0, sum(a in bound for a in args) or -len(args))
             best = max(left, key=score)

@@ -149,15 +149,18 @@ def test_a_planner_timeout_has_its_own_message(tmp_path):
 
 
 def _planner_processes() -> list[str]:
+    """Fast Downward processes started from this test run's Python (other test runs may plan too)."""
+    import sys
     from pathlib import Path
 
+    ours = str(Path(sys.executable).parent.parent)
     found = []
     for cmdline in Path("/proc").glob("[0-9]*/cmdline"):
         try:
             text = cmdline.read_bytes().replace(b"\0", b" ").decode(errors="replace")
         except OSError:
             continue
-        if "repac-fd-" in text:
+        if "repac-fd-" in text and ours in text:
             found.append(text)
     return found
 
