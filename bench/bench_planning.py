@@ -31,6 +31,14 @@ N = 80 and under 3 s at N = 160 (Fast Downward lama-first). Wall times include
 Python start-up and Fast Downward's translator; "cpu" is the planner
 subprocesses' user+sys time (less sensitive to a shared machine than wall time).
 
+A domain-neutral series (issue 13) on the kitting cell of ``tests/data/kitting`` (parts
+on a conveyor, kit-tray slots, a tool change, hyphenated actions bound to skills of
+other names through the planner's action table), N = 10 to 240 parts: repac end to
+end vs the same backend on the same files (target <= 1.1x at every N); the diagnosis
+of its unsolvable twin (one more slot, of a kind no part has) at N = 240 (targets <=
+0.5 s and <= 0.2x the planner's own time on the solvable twin); and a 0.5 s time
+limit at N = 240 (plan() returns in about 0.5 s).
+
     python bench/bench_planning.py [--repeat 3] [--quick]
 """
 
@@ -245,10 +253,11 @@ class Setup:
     """One encoding at one N: a board, its KB and a task planner, as the application builds them."""
 
     def __init__(self, name: str, board: Blackboard, domain: Path, symbols: Path, manager: SkillsManager,
-                 goal: str, backend: str, work: Path) -> None:
+                 goal: str, backend: str, work: Path, actions: dict | None = None, timeout: float = CAP) -> None:
         self.name, self.board, self.goal, self.backend_name = name, board, goal, backend
         self.kb = make_knowledge_base({"domain": str(domain), "symbols": str(symbols)}, board)
-        self.planner = make_task_planner({"backend": backend, "timeout": CAP, "workdir": str(work)}, self.kb, manager)
+        config = {"backend": backend, "timeout": timeout, "workdir": str(work), **({"actions": actions} if actions else {})}
+        self.planner = make_task_planner(config, self.kb, manager)
         self.last = None
 
     def repac(self) -> tuple[float, float]:
@@ -361,6 +370,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3, help="interleaved repac/direct pairs per point (median)")
     parser.add_argument("--quick", action="store_true", help="N up to 40 only, naive at 40, no pyperplan")
+    parser.add_argument("--only-kitting", action="store_true", help="the domain-neutral (kitting) series only")
     args = parser.parse_args()
     sizes = [n for n in SIZES if not args.quick or n <= 40]
     tmp = Path(tempfile.mkdtemp(prefix="repac-bench-planning-"))
@@ -386,6 +396,9 @@ def main() -> None:
           "  user+sys s; atoms = KB atoms in the problem; ops, trans s, search s from Fast Downward's output")
     results: dict[tuple[str, str, int], dict[str, object]] = {}
     started = time.perf_counter()
+    if args.only_kitting:
+        kitting_verdicts(kitting_series(args, tmp))
+        return
 
     print("\n typed encoding (domains/lego/planning), Fast Downward lama-first")
     print(HEADER + FD_HEADER)
@@ -433,8 +446,11 @@ def main() -> None:
                   f"naive {naive['repac']:6.2f} s ({int(naive['stats']['operators'])} operators): "
                   f"{naive['repac'] / typed['repac']:.1f}x")
 
+    kitting = kitting_series(args, tmp)
+
     print(f"\n  whole run {time.perf_counter() - started:.0f} s; load average now "
           f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    kitting_verdicts(kitting)
     at40 = results["typed", "fd", 40]
     print(verdict(at40["ratio"] <= 1.2, f"repac/direct at N = 40: {at40['ratio']:.2f}x (target <= 1.2x)"))
     if ("typed", "fd", 80) in results:
@@ -442,6 +458,111 @@ def main() -> None:
             r = results["typed", "fd", n]
             print(verdict(r["repac"] < limit, f"repac end to end at N = {n}: {r['repac']:.2f} s (target < {limit:g} s; "
                                               f"direct {r['direct']:.2f} s, planner cpu {r['repac_cpu']:.2f} s)"))
+
+
+# -- the domain-neutral series: the kitting cell (tests/data/kitting), not LEGO ------------------------
+KITTING_SIZES = (10, 20, 40, 80, 160, 240)
+KITTING_PYPERPLAN = (10, 20, 40)
+
+
+def _kitting():
+    sys.path.insert(0, str(ROOT / "tests" / "data" / "kitting"))
+    import kitting_cell
+
+    return kitting_cell
+
+
+def kitting_series(args: argparse.Namespace, tmp: Path) -> dict[str, object]:
+    """repac vs the backend on the kitting cell's files; the diagnosis of its unsolvable twin at the
+    largest size vs the planner's own time on the solvable one; a 0.5 s time limit kept."""
+    cell = _kitting()
+    manager = cell.manager()
+    sizes = [n for n in KITTING_SIZES if not args.quick or n <= 40]
+    out: dict[str, object] = {"fd": {}, "pyperplan": {}}
+    print(f"\n kitting cell (tests/data/kitting: {len(cell.KINDS)} part kinds, two tools, hyphenated actions bound "
+          "to skills), goal every kit slot filled\n N = parts (= kit slots); objects = the problem's objects")
+    for backend, series in (("fast_downward", KITTING_SIZES), ("pyperplan", KITTING_PYPERPLAN)):
+        if backend == "pyperplan" and args.quick:
+            continue
+        print(f"\n  {backend}" + (" lama-first" if backend == "fast_downward" else " (gbf, hff)"))
+        print(HEADER.replace("   atoms", " objects") if backend != "fast_downward" else
+              HEADER.replace("   atoms", " objects") + FD_HEADER)
+        for n in [m for m in sizes if m in series]:
+            board = Blackboard()
+            cell.seed(board, n)
+            setup = Setup("kitting", board, cell.DOMAIN, cell.SYMBOLS, manager, cell.GOAL, backend,
+                          tmp / f"kitting-{backend}-{n}", cell.ACTIONS)
+            try:
+                r = measure(setup, args.repeat)
+            except Exception as error:  # noqa: BLE001 - the cap
+                print(f"  {n:>4}  skipped: {type(error).__name__}: {str(error).splitlines()[0]}; larger N skipped")
+                setup.close()
+                break
+            r["atoms"] = len(setup.kb.objects)
+            out["fd" if backend == "fast_downward" else "pyperplan"][n] = r
+            print(_row(n, r, fd=backend == "fast_downward"), flush=True)
+            setup.close()
+    largest = max(out["fd"]) if out["fd"] else None
+    if largest is None:
+        return out
+    board = Blackboard()
+    cell.seed(board, largest, slot_kinds=None)
+    with board.transaction() as tx:  # the unsolvable twin: one more slot, of a kind no part has
+        tx.add("slot_gear", "location", kind="kit", part_kind="gear", tray="tray_0")
+    setup = Setup("kitting-unsolvable", board, cell.DOMAIN, cell.SYMBOLS, manager, cell.GOAL, "fast_downward",
+                  tmp / "kitting-unsolvable", cell.ACTIONS)
+    mission = setup.planner.parse_mission({"name": "kit", "goal": cell.GOAL})
+    samples = []
+    for _ in range(5):
+        start = time.perf_counter()
+        found = setup.planner.diagnose(mission)
+        samples.append(time.perf_counter() - start)
+    start = time.perf_counter()
+    try:
+        setup.planner.plan(mission)
+        message = "planned?!"
+    except Exception as error:  # noqa: BLE001 - NoPlanError expected
+        message = str(error)
+    whole = time.perf_counter() - start
+    out["diagnosis"] = {"n": largest, "seconds": statistics.median(samples), "found": [str(f) for f in found],
+                        "planner": out["fd"][largest]["direct"], "whole": whole, "message": message}
+    print(f"\n  unsolvable twin at N = {largest} (+ a slot of a kind no part has): diagnosis "
+          f"{statistics.median(samples):.3f} s (median of 5), found {', '.join(map(str, found))}; repac plan() "
+          f"end to end {whole:.2f} s:\n    {message}")
+    setup.close()
+    board = Blackboard()
+    cell.seed(board, largest)
+    setup = Setup("kitting-timeout", board, cell.DOMAIN, cell.SYMBOLS, manager, cell.GOAL, "fast_downward",
+                  tmp / "kitting-timeout", cell.ACTIONS, timeout=0.5)
+    start = time.perf_counter()
+    try:
+        setup.planner.plan(setup.planner.parse_mission({"name": "kit", "goal": cell.GOAL}))
+        outcome = "planned"
+    except Exception as error:  # noqa: BLE001 - PlannerTimeout expected
+        outcome = type(error).__name__
+    out["timeout"] = time.perf_counter() - start
+    print(f"  a 0.5 s time limit at N = {largest}: plan() returned ({outcome}) after {out['timeout']:.2f} s")
+    setup.close()
+    return out
+
+
+def kitting_verdicts(out: dict[str, object]) -> None:
+    for n, r in sorted(out["fd"].items()):
+        print(verdict(r["ratio"] <= 1.1, f"kitting N = {n}: repac/direct (fast_downward) {r['ratio']:.2f}x "
+                                         "(target <= 1.1x)"))
+    for n, r in sorted(out["pyperplan"].items()):
+        print(verdict(r["ratio"] <= 1.1, f"kitting N = {n}: repac/direct (pyperplan) {r['ratio']:.2f}x "
+                                         "(target <= 1.1x)"))
+    d = out.get("diagnosis")
+    if d:
+        ratio = d["seconds"] / d["planner"]
+        print(verdict(d["seconds"] <= 0.5, f"kitting unsolvable diagnosis at N = {d['n']}: {d['seconds']:.3f} s "
+                                           "(target <= 0.5 s)"))
+        print(verdict(ratio <= 0.2, f"kitting diagnosis / planner's own time on the solvable twin: {ratio:.3f}x "
+                                    f"({d['planner']:.2f} s; target <= 0.2x)"))
+    if "timeout" in out:
+        print(verdict(out["timeout"] <= 0.5 + 0.3, f"a 0.5 s time limit ends plan() after {out['timeout']:.2f} s "
+                                                   "(target about 0.5 s, margin 0.3 s)"))
 
 
 if __name__ == "__main__":
