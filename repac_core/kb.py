@@ -62,7 +62,6 @@ class KnowledgeBase:
             self._unsubscribe = board.subscribe(self._on_changes)
             for rule in self._fixed:  # true of nothing pointing at a subject that may not exist
                 self._recompute(rule.subject, rule)
-        self._check_facts()
 
     # -- reading ---------------------------------------------------------------
     @property
@@ -82,7 +81,8 @@ class KnowledgeBase:
         return {**self.constants, **self.objects}
 
     def _check_facts(self) -> None:
-        """Static facts name known objects of the right types; raises naming the fact."""
+        """Static facts name known objects of the right types; raises naming the fact. Checked
+        when a problem is written: the blackboard may be filled after the application starts."""
         known = self.known_objects()
         for fact in sorted(self._static):
             literal = Literal(fact[0], fact[1:])

@@ -240,6 +240,8 @@ def make_task_planner(config: Mapping[str, Any], kb: KnowledgeBase, manager: Any
                           actions)
     planner.refresh = config.get("refresh")
     planner.attempts = int(config.get("attempts", 3))
+    if backend in factories:  # the domain against the configured backend, now rather than at the first mission
+        planner.check_backend(planner.backend(), kb.domain)
     return planner
 
 

@@ -220,8 +220,9 @@ def test_static_facts_and_constants_are_checked(blocks):
         with pytest.raises(PlanningError, match=message):
             SymbolMap.parse({"objects": {"block": "block"}, **data}, blocks, "symbols.yaml")
     symbols = SymbolMap.parse({"objects": {"block": "block"}, "facts": ["(on b1 b9)"]}, blocks, "symbols.yaml")
+    kb = KnowledgeBase(blocks, symbols, board)  # the board may be filled later: checked per problem
     with pytest.raises(PlanningError, match=r"static fact \(on b1 b9\): unknown object 'b9'"):
-        KnowledgeBase(blocks, symbols, board)
+        kb.problem([parse_literal("(handempty)")])
 
 
 def test_the_kitting_map_stays_equal_to_a_fresh_derivation_after_random_changes():

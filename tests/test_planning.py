@@ -9,7 +9,7 @@ from repac_core import ObjectSpec, Param, PrimitiveSkill, SkillDescription
 from repac_core.app import Application
 from repac_core.config import parse_config
 from repac_core.domain_tools import check_domain, generate_domain
-from repac_core.errors import MissionError, NoPlanError, PlannerTimeout, PlanningError, RequirementError
+from repac_core.errors import ConfigError, MissionError, NoPlanError, PlannerTimeout, PlanningError, RequirementError
 from repac_core.pddl import Domain
 from repac_core.task import TaskStatus
 
@@ -219,8 +219,8 @@ def test_an_optimal_search_on_request(tmp_path):
     result = app.planner.plan(app.planner.parse_mission(REFILL))
     app.close()
     assert len(result.plan.steps) == 6  # the shortest plan: one pick and one place per slot
-    with pytest.raises(PlanningError, match="fast_downward: unknown search 'fastest'"):
-        _app(tmp_path, fast_downward={"search": "fastest"})[0].planner.backend()
+    with pytest.raises(ConfigError, match="components.planner: fast_downward: unknown search 'fastest'"):
+        _app(tmp_path, fast_downward={"search": "fastest"})  # refused when the application starts
 
 
 ADL = """(define (domain cell)
