@@ -9,7 +9,14 @@ from repac_core import ObjectSpec, Param, PrimitiveSkill, SkillDescription
 from repac_core.app import Application
 from repac_core.config import parse_config
 from repac_core.domain_tools import check_domain, generate_domain
-from repac_core.errors import ConfigError, MissionError, NoPlanError, PlannerTimeout, PlanningError, RequirementError
+from repac_core.errors import (
+    ConfigError,
+    MissionError,
+    NoPlanError,
+    PlannerTimeout,
+    PlanningError,
+    RequirementError,
+)
 from repac_core.pddl import Domain
 from repac_core.task import TaskStatus
 
