@@ -512,11 +512,12 @@ def kitting_series(args: argparse.Namespace, tmp: Path) -> dict[str, object]:
     setup = Setup("kitting-unsolvable", board, cell.DOMAIN, cell.SYMBOLS, manager, cell.GOAL, "fast_downward",
                   tmp / "kitting-unsolvable", cell.ACTIONS)
     mission = setup.planner.parse_mission({"name": "kit", "goal": cell.GOAL})
-    samples = []
+    samples, cpu = [], []
     for _ in range(5):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         found = setup.planner.diagnose(mission)
         samples.append(time.perf_counter() - start)
+        cpu.append(time.process_time() - start_cpu)
     start = time.perf_counter()
     try:
         setup.planner.plan(mission)
@@ -525,10 +526,11 @@ def kitting_series(args: argparse.Namespace, tmp: Path) -> dict[str, object]:
         message = str(error)
     whole = time.perf_counter() - start
     out["diagnosis"] = {"n": largest, "seconds": statistics.median(samples), "found": [str(f) for f in found],
-                        "planner": out["fd"][largest]["direct"], "whole": whole, "message": message}
+                        "planner": out["fd"][largest]["direct"], "whole": whole, "message": message,
+                        "cpu": statistics.median(cpu)}
     print(f"\n  unsolvable twin at N = {largest} (+ a slot of a kind no part has): diagnosis "
-          f"{statistics.median(samples):.3f} s (median of 5), found {', '.join(map(str, found))}; repac plan() "
-          f"end to end {whole:.2f} s:\n    {message}")
+          f"{statistics.median(samples):.3f} s wall, {statistics.median(cpu):.3f} s cpu (medians of 5), found "
+          f"{', '.join(map(str, found))}; repac plan() end to end {whole:.2f} s:\n    {message}")
     setup.close()
     board = Blackboard()
     cell.seed(board, largest)
@@ -557,7 +559,7 @@ def kitting_verdicts(out: dict[str, object]) -> None:
     if d:
         ratio = d["seconds"] / d["planner"]
         print(verdict(d["seconds"] <= 0.5, f"kitting unsolvable diagnosis at N = {d['n']}: {d['seconds']:.3f} s "
-                                           "(target <= 0.5 s)"))
+                                           f"(cpu {d['cpu']:.3f} s; target <= 0.5 s)"))
         print(verdict(ratio <= 0.2, f"kitting diagnosis / planner's own time on the solvable twin: {ratio:.3f}x "
                                     f"({d['planner']:.2f} s; target <= 0.2x)"))
     if "timeout" in out:

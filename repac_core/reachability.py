@@ -23,7 +23,7 @@ from itertools import product
 
 from .description import Literal
 from .errors import PlanningError
-from .formula import Formula, as_literal, conjuncts
+from .formula import Formula, as_literal, atoms_of, conjuncts
 from .pddl import Action, Domain
 
 Atom = tuple[str, ...]
@@ -61,8 +61,13 @@ class Reachable:
 class _Task:
     """One domain over one set of objects, with the indexes the joins use."""
 
-    def __init__(self, domain: Domain, objects: Mapping[str, str], atoms: Iterable[Atom], deadline: float) -> None:
+    def __init__(self, domain: Domain, objects: Mapping[str, str], atoms: Iterable[Atom], deadline: float,
+                 wanted: set[str] | None = None) -> None:
         self.domain, self.deadline = domain, deadline
+        #: predicates whose reachable atoms matter: the goal's and those a formula reads (None: all)
+        self.wanted = wanted
+        self.read = {lit.predicate for a in domain.actions.values() for f in
+                     (a.precondition, *(e.condition for e in a.conditional)) for lit in atoms_of(f)}
         self.by_type: dict[str, list[str]] = {t: [] for t in domain.parents}
         for obj, type_name in objects.items():
             for wanted in domain.parents:
@@ -104,6 +109,13 @@ class _Task:
                 index[key] = [fact]
             else:
                 found.append(fact)
+
+    def keeps(self, predicate: str) -> bool:
+        return self.wanted is None or predicate in self.wanted or predicate in self.read
+
+    def keeps_deleted(self, predicate: str) -> bool:
+        """Deletes matter only to a negated goal literal."""
+        return self.wanted is None or predicate in self.wanted
 
     def tick(self) -> None:
         self.ticks += 1
@@ -281,10 +293,15 @@ class _Strips:
             return literal.predicate, tuple(position.get(a, a) if a.startswith("?") else a for a in literal.arguments)
 
         self.positives = [spec(lit) for lit in action.preconditions if not lit.negated]
-        #: add effects, and whether a precondition can ever match what they add (by the types:
-        #: a part put into a kit slot can never be taken from a conveyor): only those join
-        self.adds = [(*spec(e), self._joinable(e, action, task)) for e in action.effects if not e.negated]
-        self.deletes = [spec(e) for e in action.effects if e.negated]
+        #: add effects anything reads (a precondition, a condition, the goal), and whether a
+        #: precondition can ever match what they add (by the types: a part put into a kit slot
+        #: can never be taken from a conveyor): only those join
+        self.adds = [(*spec(e), joinable) for e in action.effects if not e.negated
+                     for joinable in [self._joinable(e, action, task)] if joinable or task.keeps(e.predicate)]
+        self.deletes = [spec(e) for e in action.effects if e.negated and task.keeps_deleted(e.predicate)]
+        #: the parameters those effects name: bindings that agree on them add nothing new
+        self.relevant = sorted({a for _, args, *_ in (*self.adds, *self.deletes) for a in args if isinstance(a, int)})
+        self.useless = not self.adds and not self.deletes
         static = task.static
         self.static_negatives = [spec(lit) for lit in action.preconditions if lit.negated and lit.predicate in static]
         self.orders = {seed: self._order(seed) for seed in range(len(self.positives))}
@@ -394,12 +411,13 @@ class _Strips:
             self._fire(task, tuple(filled), done, new)
 
     def _fire(self, task: _Task, key: tuple, done: set[tuple[str, ...]], new: set[Atom]) -> None:
-        if key in done:
-            return
         for predicate, args in self.static_negatives:
             if (predicate, *[key[a] if isinstance(a, int) else a for a in args]) in task.facts:
                 return
-        done.add(key)
+        projected = tuple([key[i] for i in self.relevant])
+        if projected in done:
+            return
+        done.add(projected)
         facts = task.facts
         for predicate, args, joinable in self.adds:
             atom = (predicate, *[key[a] if isinstance(a, int) else a for a in args])
@@ -414,15 +432,21 @@ class _Strips:
 
 
 def relaxed_reachable(domain: Domain, objects: Mapping[str, str], atoms: Iterable[Atom],
-                      deadline: float | None = None) -> Reachable:
-    """The relaxed fixpoint from ``atoms`` over ``objects`` (name -> type, constants included)."""
-    task = _Task(domain, objects, atoms, deadline if deadline is not None else float("inf"))
+                      deadline: float | None = None, wanted: set[str] | None = None) -> Reachable:
+    """The relaxed fixpoint from ``atoms`` over ``objects`` (name -> type, constants included).
+
+    With ``wanted`` (predicates), only atoms of those and of predicates some action reads are
+    kept, and STRIPS actions fire once per binding of the parameters their kept effects name:
+    what a goal over ``wanted`` needs, for much less work than every ground action."""
+    task = _Task(domain, objects, atoms, deadline if deadline is not None else float("inf"), wanted)
     plans = []
     for action in domain.actions.values():
         parts = conjuncts(action.precondition)
         positives = [p.literal for p in parts if p.op == "atom"]
         rest = [p for p in parts if p.op != "atom"]
         compiled = _Strips(action, task) if action.is_strips and positives else None
+        if compiled is not None and compiled.useless:
+            continue  # adds nothing anything reads
         plans.append((action, positives, rest, compiled))
     fired: dict[str, set[tuple[str, ...]]] = {a.name: set() for a in domain.actions.values()}
     delta: dict[str, list[Atom]] | None = None
@@ -459,5 +483,7 @@ def relaxed_reachable(domain: Domain, objects: Mapping[str, str], atoms: Iterabl
 def unreachable(domain: Domain, objects: Mapping[str, str], atoms: Iterable[Atom],
                 goal: Iterable[Literal | Formula], deadline: float | None = None) -> list[Literal | Formula]:
     """The goal conjuncts no sequence of actions can make true (raises DiagnosisTimeout)."""
-    reach = relaxed_reachable(domain, objects, atoms, deadline)
+    goal = list(goal)
+    wanted = {lit.predicate for part in goal for lit in ([part] if isinstance(part, Literal) else atoms_of(part))}
+    reach = relaxed_reachable(domain, objects, atoms, deadline, wanted)
     return [part for part in goal if not reach.reaches(part)]
