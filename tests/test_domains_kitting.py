@@ -139,3 +139,15 @@ def test_goals_naming_unknown_things_are_refused(tmp_path):
 def test_the_action_table_is_checked_when_the_application_starts(tmp_path, actions, message):
     with pytest.raises(ConfigError, match=message):
         Application(parse_config(cell.config(tmp_path, actions=actions)), manager=cell.manager())
+
+
+def test_quantifiers_range_over_a_type_and_its_subtypes(tmp_path):
+    app, board = _app(tmp_path, parts=4)
+    planner = app.planner
+    anywhere = planner.parse_mission({"goal": "(exists (?l - location) (part-at part_0 ?l))"})
+    (disjunction,) = anywhere.formulas
+    locations = {o.id for o in board.query("location")}  # the conveyor and every kit slot: both locations
+    assert {c.literal.arguments[1] for c in disjunction.children} == locations
+    nowhere = planner.parse_mission({"goal": "(forall (?l - location) (not (part-at part_0 ?l)))"})
+    assert {lit.arguments[1] for lit in nowhere.goal} == locations and all(lit.negated for lit in nowhere.goal)
+    app.close()
