@@ -6,6 +6,11 @@ atoms of the changed object and of the objects whose atoms depend on it, never
 the whole world. Skills that declare preconditions are checked against the KB at
 STARTING; their effects are applied at COMPLETING by writing the blackboard
 parameters the map names, so that the blackboard stays the one source of truth.
+
+Besides the blackboard's objects, the planning objects include the map's
+``constants``; the domain's own constants are known (a goal may name them) but not
+repeated in a problem. Static facts (the map's ``facts`` and the configuration's)
+are atoms the blackboard never changes.
 """
 
 from __future__ import annotations
