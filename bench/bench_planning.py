@@ -95,15 +95,15 @@ def _from_action(domain, name: str, objects: tuple[tuple[str, str], ...] | None 
 
 
 def typed_skills(domain) -> tuple[list[type], str]:
-    """pick_brick and place_brick: the installed lego skills' descriptions when they agree with
+    """pick_brick, place_brick and assemble_brick: the installed lego skills' descriptions when they agree with
     the domain (``repac domain check``), otherwise description-only skills made from its actions."""
     from repac_core.domain_tools import check_domain
 
-    names = ("pick_brick", "place_brick")
+    names = ("pick_brick", "place_brick", "assemble_brick")  # every action of the domain needs its skill
     try:
         from repac_skills_lego import skills as lego
 
-        descriptions = [lego.PickBrick.description, lego.PlaceBrick.description]
+        descriptions = [lego.PickBrick.description, lego.PlaceBrick.description, lego.AssembleBrick.description]
         problems = [p for p in check_domain(domain, descriptions) if p.split(":")[0].split()[-1] in names]
         if not problems:
             return [_skill(d) for d in descriptions], "the installed repac-skills-lego skills' descriptions"
