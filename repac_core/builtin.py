@@ -30,7 +30,8 @@ def _knowledge_base(config: dict[str, Any], built: Any) -> Any:
 def _planner(config: dict[str, Any], built: Any) -> Any:
     from .planning import make_task_planner  # stage 3 only
 
-    return make_task_planner(config, built.services["knowledge_base"], built.manager)
+    subtypes = getattr(built.services.get("blackboard"), "subtypes", None)  # for the action table's type check
+    return make_task_planner(config, built.services["knowledge_base"], built.manager, subtypes)
 
 
 @hookimpl
