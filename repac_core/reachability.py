@@ -64,15 +64,17 @@ class _Task:
     def __init__(self, domain: Domain, objects: Mapping[str, str], atoms: Iterable[Atom], deadline: float,
                  wanted: set[str] | None = None) -> None:
         self.domain, self.deadline = domain, deadline
-        #: predicates whose reachable atoms matter: the goal's and those a formula reads (None: all)
+        #: predicates whose reachable atoms matter: the goal's (None: all), and those a formula other
+        #: than a plain precondition literal reads (plain ones are joined: see ``_Strips._joinable``)
         self.wanted = wanted
-        self.read = {lit.predicate for a in domain.actions.values() for f in
-                     (a.precondition, *(e.condition for e in a.conditional)) for lit in atoms_of(f)}
+        self.read = {lit.predicate for a in domain.actions.values()
+                     for f in (*(p for p in conjuncts(a.precondition) if p.op != "atom"),
+                               *(e.condition for e in a.conditional)) for lit in atoms_of(f)}
         self.by_type: dict[str, list[str]] = {t: [] for t in domain.parents}
         for obj, type_name in objects.items():
-            for wanted in domain.parents:
-                if domain.is_a(type_name, wanted):
-                    self.by_type[wanted].append(obj)
+            for parent in domain.parents:
+                if domain.is_a(type_name, parent):
+                    self.by_type[parent].append(obj)
         self.typed = {t: set(objs) for t, objs in self.by_type.items()}
         self.initial = frozenset(atoms)
         self.facts: set[Atom] = set(self.initial)
