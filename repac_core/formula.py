@@ -164,7 +164,7 @@ def atoms_of(formula: Formula) -> Iterator[Literal]:
 
 
 # -- what it needs of a planner ---------------------------------------------------------------------------
-def requirements(formula: Formula, where: str, in_effect_condition: bool = False) -> dict[str, str]:
+def requirements(formula: Formula, where: str) -> dict[str, str]:
     """PDDL requirement -> the first construct of ``formula`` that needs it, with ``where``."""
     found: dict[str, str] = {}
 
