@@ -6,11 +6,12 @@ reachable over-approximates the true one: a goal literal outside it is truly
 unreachable. A negated goal literal is unreachable when its atom holds at the start
 and no reachable action deletes it.
 
-The fixpoint is computed semi-naively: in each round an action is joined only with
-bindings that use at least one atom new in the previous round (an index per
-predicate, argument position and value makes each join step a look-up), so the
-work grows with the number of reachable ground actions, not with rounds x
-bindings. It stops at a deadline (:class:`DiagnosisTimeout`), so that a mission's
+The fixpoint is computed semi-naively: in each round a STRIPS action
+(:class:`~repac_core.strips_join.CompiledAction`) is joined only with bindings that
+use at least one atom new in the previous round (an index per predicate, argument
+position and value makes each join step a look-up), so the work grows with the
+number of reachable ground actions, not with rounds x bindings; only the atoms the
+goal or some formula reads are kept. It stops at a deadline (:class:`DiagnosisTimeout`), so that a mission's
 whole time limit holds.
 """
 
@@ -25,6 +26,7 @@ from .description import Literal
 from .errors import PlanningError
 from .formula import Formula, as_literal, atoms_of, conjuncts
 from .pddl import Action, Domain
+from .strips_join import CompiledAction
 
 Atom = tuple[str, ...]
 Binding = dict[str, str]  # "?x" -> object
@@ -58,7 +60,7 @@ class Reachable:
         return part.op == "true"
 
 
-class _Task:
+class Task:
     """One domain over one set of objects, with the indexes the joins use."""
 
     def __init__(self, domain: Domain, objects: Mapping[str, str], atoms: Iterable[Atom], deadline: float,
@@ -158,12 +160,11 @@ class _Task:
         return op == "true"
 
     # -- joins -----------------------------------------------------------------------------
-    def bindings(self, action: Action, positives: list[Literal], seed: int | None,
-                 delta: Mapping[str, list[Atom]] | None) -> Iterator[Binding]:
-        """Bindings of the action's parameters satisfying ``positives``; with ``seed``, the
-        literal at that index matched against ``delta`` only (the semi-naive step). The other
-        literals are joined most selective first: a fully bound one is a membership test, a
-        partly bound one a look-up in the (predicate, position, value) index."""
+    def bindings(self, action: Action, positives: list[Literal]) -> Iterator[Binding]:
+        """Bindings of the action's parameters satisfying ``positives`` (the general path, for
+        actions with formulas or conditional effects: every round, naively). The literals are
+        joined most selective first: a fully bound one is a membership test, a partly bound
+        one a look-up in the (predicate, position, value) index."""
         types = {f"?{v}": t for v, t in action.parameters}
 
         def extend(remaining: tuple[int, ...], binding: Binding) -> Iterator[Binding]:
@@ -183,15 +184,7 @@ class _Task:
                 if new is not None:
                     yield from extend(rest, new)
 
-        everything = tuple(range(len(positives)))
-        if seed is None:
-            yield from extend(everything, {})
-            return
-        literal = positives[seed]
-        for fact in delta.get(literal.predicate, ()):
-            new = self._match(literal, fact, {}, types)
-            if new is not None:
-                yield from extend(tuple(i for i in everything if i != seed), new)
+        yield from extend(tuple(range(len(positives))), {})
 
     def _most_selective(self, positives: list[Literal], remaining: tuple[int, ...],
                         binding: Binding) -> tuple[int, list[Atom] | None]:
@@ -279,160 +272,6 @@ def _all_effects(action: Action) -> Iterator:
     yield from action.conditional
 
 
-class _Strips:
-    """A STRIPS action compiled for fast joins: parameters by position, literals as
-    (predicate, argument specs), a static join order per seed literal."""
-
-    def __init__(self, action: Action, task: _Task) -> None:
-        self.name = action.name
-        names = [f"?{v}" for v, _ in action.parameters]
-        self.arity = len(names)
-        self.types = [task.typed.get(t, set()) for _, t in action.parameters]
-        self.domains = [task.by_type.get(t, []) for _, t in action.parameters]
-        position = {n: i for i, n in enumerate(names)}
-
-        def spec(literal: Literal) -> tuple[str, tuple[int | str, ...]]:
-            return literal.predicate, tuple(position.get(a, a) if a.startswith("?") else a for a in literal.arguments)
-
-        self.positives = [spec(lit) for lit in action.preconditions if not lit.negated]
-        #: add effects anything reads (a precondition, a condition, the goal), and whether a
-        #: precondition can ever match what they add (by the types: a part put into a kit slot
-        #: can never be taken from a conveyor): only those join
-        self.adds = [(*spec(e), joinable) for e in action.effects if not e.negated
-                     for joinable in [self._joinable(e, action, task)] if joinable or task.keeps(e.predicate)]
-        self.deletes = [spec(e) for e in action.effects if e.negated and task.keeps_deleted(e.predicate)]
-        #: the parameters those effects name: bindings that agree on them add nothing new
-        self.relevant = sorted({a for _, args, *_ in (*self.adds, *self.deletes) for a in args if isinstance(a, int)})
-        self.useless = not self.adds and not self.deletes
-        static = task.static
-        self.static_negatives = [spec(lit) for lit in action.preconditions if lit.negated and lit.predicate in static]
-        self.orders = {seed: self._order(seed) for seed in range(len(self.positives))}
-        self.full = self._order(None)
-
-    @staticmethod
-    def _joinable(effect: Literal, action: Action, task: _Task) -> bool:
-        types = {f"?{v}": t for v, t in action.parameters}
-        produced = [task.typed.get(types[a], set()) if a.startswith("?") else {a} for a in effect.arguments]
-        return any(len(signature) == len(produced) and all(
-            (w in p) if isinstance(w, str) else not p.isdisjoint(w) for p, w in zip(produced, signature, strict=True))
-            for signature in task.joined.get(effect.predicate, ()))
-
-    def _order(self, seed: int | None) -> list[tuple[int, int | None]]:
-        """(literal, position to look up by or None for a membership test) after the seed."""
-        bound = set(a for a in self.positives[seed][1] if isinstance(a, int)) if seed is not None else set()
-        left = [i for i in range(len(self.positives)) if i != seed]
-        order = []
-        while left:
-            def score(i: int, bound: set[int] = bound) -> tuple[int, int]:
-                args = [a for a in self.positives[i][1] if isinstance(a, int)]
-                return (sum(a not in bound for a in args) == 0, sum(a in bound for a in args) or -len(args))
-            best = max(left, key=score)
-            left.remove(best)
-            args = self.positives[best][1]
-            if all(not isinstance(a, int) or a in bound for a in args):
-                order.append((best, None))
-            else:
-                lookup = next((p for p, a in enumerate(args) if not isinstance(a, int) or a in bound), -1)
-                order.append((best, lookup))
-            bound |= {a for a in args if isinstance(a, int)}
-        return order
-
-    def run(self, task: _Task, seed: int | None, delta: Mapping[str, list[Atom]] | None,
-            done: set[tuple[str, ...]], new: set[Atom]) -> None:
-        values: list[str | None] = [None] * self.arity
-        positives, facts, index, by_predicate = self.positives, task.facts, task.index, task.by_predicate
-        order = self.full if seed is None else self.orders[seed]
-        types = self.types
-
-        def bind(args: tuple[int | str, ...], fact: Atom) -> list[int] | None:
-            if len(fact) != len(args) + 1:
-                return None
-            set_now = []
-            for k, a in enumerate(args):
-                value = fact[k + 1]
-                if isinstance(a, int):
-                    current = values[a]
-                    if current is None:
-                        if value not in types[a]:
-                            break
-                        values[a] = value
-                        set_now.append(a)
-                    elif current != value:
-                        break
-                elif a != value:
-                    break
-            else:
-                return set_now
-            for a in set_now:
-                values[a] = None
-            return None
-
-        def step(k: int) -> None:
-            task.tick()
-            if k == len(order):
-                self._complete(task, values, done, new)
-                return
-            literal, lookup = order[k]
-            predicate, args = positives[literal]
-            if lookup is None:
-                if (predicate, *(values[a] if isinstance(a, int) else a for a in args)) in facts:
-                    step(k + 1)
-                return
-            if lookup < 0:
-                candidates = by_predicate.get(predicate, ())
-            else:
-                a = args[lookup]
-                candidates = index.get((predicate, lookup, values[a] if isinstance(a, int) else a), ())
-            for fact in candidates:
-                set_now = bind(args, fact)
-                if set_now is not None:
-                    step(k + 1)
-                    for a in set_now:
-                        values[a] = None
-
-        if seed is None:
-            step(0)
-            return
-        predicate, args = positives[seed]
-        for fact in delta.get(predicate, ()):
-            set_now = bind(args, fact)
-            if set_now is not None:
-                step(0)
-                for a in set_now:
-                    values[a] = None
-
-    def _complete(self, task: _Task, values: list[str | None], done: set[tuple[str, ...]], new: set[Atom]) -> None:
-        if None not in values:
-            self._fire(task, tuple(values), done, new)
-            return
-        free = [i for i, v in enumerate(values) if v is None]
-        for combo in product(*(self.domains[i] for i in free)):
-            filled = list(values)
-            for i, v in zip(free, combo, strict=True):
-                filled[i] = v
-            self._fire(task, tuple(filled), done, new)
-
-    def _fire(self, task: _Task, key: tuple, done: set[tuple[str, ...]], new: set[Atom]) -> None:
-        for predicate, args in self.static_negatives:
-            if (predicate, *[key[a] if isinstance(a, int) else a for a in args]) in task.facts:
-                return
-        projected = tuple([key[i] for i in self.relevant])
-        if projected in done:
-            return
-        done.add(projected)
-        facts = task.facts
-        for predicate, args, joinable in self.adds:
-            atom = (predicate, *[key[a] if isinstance(a, int) else a for a in args])
-            if atom not in facts:
-                facts.add(atom)
-                task.grew = True
-                if joinable:
-                    new.add(atom)
-        deletable = task.deletable
-        for predicate, args in self.deletes:
-            deletable.add((predicate, *[key[a] if isinstance(a, int) else a for a in args]))
-
-
 def relaxed_reachable(domain: Domain, objects: Mapping[str, str], atoms: Iterable[Atom],
                       deadline: float | None = None, wanted: set[str] | None = None) -> Reachable:
     """The relaxed fixpoint from ``atoms`` over ``objects`` (name -> type, constants included).
@@ -440,13 +279,13 @@ def relaxed_reachable(domain: Domain, objects: Mapping[str, str], atoms: Iterabl
     With ``wanted`` (predicates), only atoms of those and of predicates some action reads are
     kept, and STRIPS actions fire once per binding of the parameters their kept effects name:
     what a goal over ``wanted`` needs, for much less work than every ground action."""
-    task = _Task(domain, objects, atoms, deadline if deadline is not None else float("inf"), wanted)
+    task = Task(domain, objects, atoms, deadline if deadline is not None else float("inf"), wanted)
     plans = []
     for action in domain.actions.values():
         parts = conjuncts(action.precondition)
         positives = [p.literal for p in parts if p.op == "atom"]
         rest = [p for p in parts if p.op != "atom"]
-        compiled = _Strips(action, task) if action.is_strips and positives else None
+        compiled = CompiledAction(action, task) if action.is_strips and positives else None
         if compiled is not None and compiled.useless:
             continue  # adds nothing anything reads
         plans.append((action, positives, rest, compiled))
@@ -464,7 +303,7 @@ def relaxed_reachable(domain: Domain, objects: Mapping[str, str], atoms: Iterabl
                     compiled.run(task, seed, delta, done, new)
                 continue
             variables = [f"?{v}" for v, _ in action.parameters]
-            for binding in task.bindings(action, positives, None, None):  # naive: conditions may change
+            for binding in task.bindings(action, positives):  # naive: conditions may change
                 key = tuple(map(binding.__getitem__, variables))
                 if key in done and not action.conditional:
                     continue
