@@ -93,6 +93,14 @@ class KnowledgeBase:
             literal = Literal(fact[0], fact[1:])
             self.domain.check_literal(literal, known, f"{self.symbols.source}: static fact {literal}")
 
+    def _check_subjects(self) -> None:
+        """A rule reading a named object's parameters needs the object (a typo would make its
+        atoms false for ever); ``linked``/``unlinked`` only count what points at the name."""
+        for rule in self._fixed:
+            if rule.kind in ("link", "flag", "is") and rule.subject not in self._subject_values:
+                raise PlanningError(f"{self.symbols.source}: predicates.{rule.predicate}.object: no object "
+                                    f"{rule.subject!r} is on the blackboard")
+
     # -- synchronisation -----------------------------------------------------------
     def _on_changes(self, changes: list[Change]) -> None:
         for change in changes:
@@ -324,6 +332,7 @@ class KnowledgeBase:
     def problem(self, goal: Iterable[Literal | Formula], name: str = "mission") -> str:
         """The current state and ``goal`` (conjuncts) as a PDDL problem."""
         self._check_facts()  # an object a static fact names may have left the blackboard
+        self._check_subjects()
         return write_problem(self.domain, name, self.objects, sorted(self.atoms), goal)
 
 

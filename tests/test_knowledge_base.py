@@ -223,6 +223,10 @@ def test_static_facts_and_constants_are_checked(blocks):
     kb = KnowledgeBase(blocks, symbols, board)  # the board may be filled later: checked per problem
     with pytest.raises(PlanningError, match=r"static fact \(on b1 b9\): unknown object 'b9'"):
         kb.problem([parse_literal("(handempty)")])
+    symbols = SymbolMap.parse({"objects": {"block": "block"}, "predicates": {"busy": {"object": "amr", "flag": "busy"}}},
+                              blocks, "symbols.yaml")
+    with pytest.raises(PlanningError, match="symbols.yaml: predicates.busy.object: no object 'amr' is on the blackboard"):
+        KnowledgeBase(blocks, symbols, board).problem([parse_literal("(handempty)")])
 
 
 def test_the_kitting_map_stays_equal_to_a_fresh_derivation_after_random_changes():
