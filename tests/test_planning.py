@@ -152,15 +152,15 @@ def test_a_planner_timeout_has_its_own_message(tmp_path):
     app.close()
     # what the time left allowed: the diagnosis (each slot reachable alone), or saying it was too short
     assert ("unreachable as a whole" in str(caught.value)) != ("time left was too short" in str(caught.value))
-    assert not _planner_processes(), "a timed-out planner leaves no process behind"
+    assert not _planner_processes(tmp_path), "a timed-out planner leaves no process behind"
 
 
-def _planner_processes() -> list[str]:
-    """Fast Downward processes started from this test run's Python (other test runs may plan too)."""
-    import sys
+def _planner_processes(folder) -> list[str]:
+    """Fast Downward processes of a test's own planner (its files are in ``folder``: other test
+    runs and benchmarks may plan at the same time)."""
     from pathlib import Path
 
-    ours = str(Path(sys.executable).parent.parent)
+    ours = str(folder)
     found = []
     for cmdline in Path("/proc").glob("[0-9]*/cmdline"):
         try:
@@ -322,7 +322,7 @@ def test_every_fast_downward_alias_honours_the_time_limit_and_anytime_ones_retur
     assert all((g.predicate, *g.arguments) in state for g in mission.goal)
     assert len(result.plan.steps) == 24
     app.close()
-    assert not _planner_processes(), "the time limit leaves no planner process behind"
+    assert not _planner_processes(tmp_path), "the time limit leaves no planner process behind"
 
 
 def test_fast_downward_exit_codes_read_as_the_driver_documents_them():
@@ -351,7 +351,7 @@ def test_a_half_second_limit_ends_the_mission_planner_and_diagnosis_included(tmp
         app.planner.plan(app.planner.parse_mission(REFILL))
     app.close()
     assert isinstance(caught.value, NoPlanError | PlannerTimeout), caught.value
-    assert not _planner_processes()
+    assert not _planner_processes(tmp_path)
 
 
 def test_the_diagnosis_handles_negated_goal_literals(tmp_path):

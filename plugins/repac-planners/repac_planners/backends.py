@@ -169,7 +169,8 @@ class FastDownward:
                 str(domain_file), str(problem_file)]
 
     def solve(self, domain_file: Path, problem_file: Path, timeout: float) -> list[str]:
-        with tempfile.TemporaryDirectory(prefix="repac-fd-") as work:
+        # beside the problem, so that every process of this run names the caller's folder
+        with tempfile.TemporaryDirectory(prefix="repac-fd-", dir=problem_file.resolve().parent) as work:
             plan_file = Path(work) / "plan"
             command = self.command(domain_file.resolve(), problem_file.resolve(), plan_file, timeout)
             finished = run_limited(command, timeout, Path(work), self.name)
