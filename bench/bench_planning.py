@@ -452,7 +452,8 @@ def main() -> None:
           f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     kitting_verdicts(kitting)
     at40 = results["typed", "fd", 40]
-    print(verdict(at40["ratio"] <= 1.2, f"repac/direct at N = 40: {at40['ratio']:.2f}x (target <= 1.2x)"))
+    print(verdict(at40["ratio"] <= 1.2, f"repac/direct at N = 40: {at40['ratio']:.2f}x wall, "
+                                        f"{_cpu_ratio(at40):.2f}x cpu (target <= 1.2x)"))
     if ("typed", "fd", 80) in results:
         for n, limit in ((80, 1.0), (160, 3.0)):
             r = results["typed", "fd", n]
@@ -548,13 +549,17 @@ def kitting_series(args: argparse.Namespace, tmp: Path) -> dict[str, object]:
     return out
 
 
+def _cpu_ratio(r: dict[str, object]) -> float:
+    """repac's cost in cpu (the planner subprocesses', plus its own in-process time) over the direct
+    run's: what the wall ratio measures, without the noise of a shared machine."""
+    return (r["repac_cpu"] + r["inside"]) / r["direct_cpu"]
+
+
 def kitting_verdicts(out: dict[str, object]) -> None:
-    for n, r in sorted(out["fd"].items()):
-        print(verdict(r["ratio"] <= 1.1, f"kitting N = {n}: repac/direct (fast_downward) {r['ratio']:.2f}x "
-                                         "(target <= 1.1x)"))
-    for n, r in sorted(out["pyperplan"].items()):
-        print(verdict(r["ratio"] <= 1.1, f"kitting N = {n}: repac/direct (pyperplan) {r['ratio']:.2f}x "
-                                         "(target <= 1.1x)"))
+    for backend, key in (("fast_downward", "fd"), ("pyperplan", "pyperplan")):
+        for n, r in sorted(out[key].items()):
+            print(verdict(r["ratio"] <= 1.1, f"kitting N = {n}: repac/direct ({backend}) {r['ratio']:.2f}x wall, "
+                                             f"{_cpu_ratio(r):.2f}x cpu (target <= 1.1x)"))
     d = out.get("diagnosis")
     if d:
         ratio = d["seconds"] / d["planner"]
