@@ -7,11 +7,11 @@ controller with it.
 
 Time limits, as each planner intends them:
 
-- Fast Downward gets ``--overall-time-limit`` (its driver's own limit, CPU seconds,
-  which it shares out between translator and search, and between the searches of a
-  portfolio); at the wall-clock limit the search is sent SIGTERM, and whatever plan
-  an anytime alias (``lama``, the ``seq-sat-*`` portfolios) has written by then is
-  its answer. The driver's exit codes are read as its ``driver/returncodes.py``
+- Fast Downward: a portfolio gets ``--overall-time-limit`` (its driver's own limit,
+  CPU seconds, which it shares out between the portfolio's searches; portfolios need
+  it); at the wall-clock limit every search is sent SIGTERM, and whatever plan an
+  anytime alias (``lama``, the ``seq-sat-*`` portfolios) has written by then is its
+  answer. The driver's exit codes are read as its ``driver/returncodes.py``
   documents them: 0 to 3 mean a plan was found (1 to 3: and memory or time then
   ran out), 10 to 13 no plan exists (or an incomplete search found none), 20 to 24
   out of memory or time without a plan, 30 to 37 an error of the input or of the
@@ -172,7 +172,11 @@ class FastDownward:
         # beside the problem, so that every process of this run names the caller's folder
         with tempfile.TemporaryDirectory(prefix="repac-fd-", dir=problem_file.resolve().parent) as work:
             plan_file = Path(work) / "plan"
-            command = self.command(domain_file.resolve(), problem_file.resolve(), plan_file, timeout)
+            # a portfolio needs the driver's limit to share the time out between its searches; a
+            # single search is ended by the wall clock (a driver limit would only cost each of its
+            # components a fork instead of a vfork: 10-20 ms of cpu per run)
+            command = self.command(domain_file.resolve(), problem_file.resolve(), plan_file,
+                                   timeout if self.portfolio else None)
             finished = run_limited(command, timeout, Path(work), self.name)
             plans = sorted(Path(work).glob("plan*"), key=_numbered)
             best = plan_lines(plans[-1].read_text()) if plans else None
