@@ -31,6 +31,14 @@ N = 80 and under 3 s at N = 160 (Fast Downward lama-first). Wall times include
 Python start-up and Fast Downward's translator; "cpu" is the planner
 subprocesses' user+sys time (less sensitive to a shared machine than wall time).
 
+A domain-neutral series (issue 13) on the kitting cell of ``tests/data/kitting`` (parts
+on a conveyor, kit-tray slots, a tool change, hyphenated actions bound to skills of
+other names through the planner's action table), N = 10 to 240 parts: repac end to
+end vs the same backend on the same files (target <= 1.1x at every N); the diagnosis
+of its unsolvable twin (one more slot, of a kind no part has) at N = 240 (targets <=
+0.5 s and <= 0.2x the planner's own time on the solvable twin); and a 0.5 s time
+limit at N = 240 (plan() returns in about 0.5 s).
+
     python bench/bench_planning.py [--repeat 3] [--quick]
 """
 
@@ -87,15 +95,15 @@ def _from_action(domain, name: str, objects: tuple[tuple[str, str], ...] | None 
 
 
 def typed_skills(domain) -> tuple[list[type], str]:
-    """pick_brick and place_brick: the installed lego skills' descriptions when they agree with
+    """pick_brick, place_brick and assemble_brick: the installed lego skills' descriptions when they agree with
     the domain (``repac domain check``), otherwise description-only skills made from its actions."""
     from repac_core.domain_tools import check_domain
 
-    names = ("pick_brick", "place_brick")
+    names = ("pick_brick", "place_brick", "assemble_brick")  # every action of the domain needs its skill
     try:
         from repac_skills_lego import skills as lego
 
-        descriptions = [lego.PickBrick.description, lego.PlaceBrick.description]
+        descriptions = [lego.PickBrick.description, lego.PlaceBrick.description, lego.AssembleBrick.description]
         problems = [p for p in check_domain(domain, descriptions) if p.split(":")[0].split()[-1] in names]
         if not problems:
             return [_skill(d) for d in descriptions], "the installed repac-skills-lego skills' descriptions"
@@ -245,10 +253,11 @@ class Setup:
     """One encoding at one N: a board, its KB and a task planner, as the application builds them."""
 
     def __init__(self, name: str, board: Blackboard, domain: Path, symbols: Path, manager: SkillsManager,
-                 goal: str, backend: str, work: Path) -> None:
+                 goal: str, backend: str, work: Path, actions: dict | None = None, timeout: float = CAP) -> None:
         self.name, self.board, self.goal, self.backend_name = name, board, goal, backend
         self.kb = make_knowledge_base({"domain": str(domain), "symbols": str(symbols)}, board)
-        self.planner = make_task_planner({"backend": backend, "timeout": CAP, "workdir": str(work)}, self.kb, manager)
+        config = {"backend": backend, "timeout": timeout, "workdir": str(work), **({"actions": actions} if actions else {})}
+        self.planner = make_task_planner(config, self.kb, manager)
         self.last = None
 
     def repac(self) -> tuple[float, float]:
@@ -361,6 +370,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3, help="interleaved repac/direct pairs per point (median)")
     parser.add_argument("--quick", action="store_true", help="N up to 40 only, naive at 40, no pyperplan")
+    parser.add_argument("--only-kitting", action="store_true", help="the domain-neutral (kitting) series only")
     args = parser.parse_args()
     sizes = [n for n in SIZES if not args.quick or n <= 40]
     tmp = Path(tempfile.mkdtemp(prefix="repac-bench-planning-"))
@@ -386,6 +396,9 @@ def main() -> None:
           "  user+sys s; atoms = KB atoms in the problem; ops, trans s, search s from Fast Downward's output")
     results: dict[tuple[str, str, int], dict[str, object]] = {}
     started = time.perf_counter()
+    if args.only_kitting:
+        kitting_verdicts(kitting_series(args, tmp))
+        return
 
     print("\n typed encoding (domains/lego/planning), Fast Downward lama-first")
     print(HEADER + FD_HEADER)
@@ -433,15 +446,130 @@ def main() -> None:
                   f"naive {naive['repac']:6.2f} s ({int(naive['stats']['operators'])} operators): "
                   f"{naive['repac'] / typed['repac']:.1f}x")
 
+    kitting = kitting_series(args, tmp)
+
     print(f"\n  whole run {time.perf_counter() - started:.0f} s; load average now "
           f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    kitting_verdicts(kitting)
     at40 = results["typed", "fd", 40]
-    print(verdict(at40["ratio"] <= 1.2, f"repac/direct at N = 40: {at40['ratio']:.2f}x (target <= 1.2x)"))
+    print(verdict(at40["ratio"] <= 1.2, f"repac/direct at N = 40: {at40['ratio']:.2f}x wall, "
+                                        f"{_cpu_ratio(at40):.2f}x cpu (target <= 1.2x)"))
     if ("typed", "fd", 80) in results:
         for n, limit in ((80, 1.0), (160, 3.0)):
             r = results["typed", "fd", n]
             print(verdict(r["repac"] < limit, f"repac end to end at N = {n}: {r['repac']:.2f} s (target < {limit:g} s; "
                                               f"direct {r['direct']:.2f} s, planner cpu {r['repac_cpu']:.2f} s)"))
+
+
+# -- the domain-neutral series: the kitting cell (tests/data/kitting), not LEGO ------------------------
+KITTING_SIZES = (10, 20, 40, 80, 160, 240)
+KITTING_PYPERPLAN = (10, 20, 40)
+
+
+def _kitting():
+    sys.path.insert(0, str(ROOT / "tests" / "data" / "kitting"))
+    import kitting_cell
+
+    return kitting_cell
+
+
+def kitting_series(args: argparse.Namespace, tmp: Path) -> dict[str, object]:
+    """repac vs the backend on the kitting cell's files; the diagnosis of its unsolvable twin at the
+    largest size vs the planner's own time on the solvable one; a 0.5 s time limit kept."""
+    cell = _kitting()
+    manager = cell.manager()
+    sizes = [n for n in KITTING_SIZES if not args.quick or n <= 40]
+    out: dict[str, object] = {"fd": {}, "pyperplan": {}}
+    print(f"\n kitting cell (tests/data/kitting: {len(cell.KINDS)} part kinds, two tools, hyphenated actions bound "
+          "to skills), goal every kit slot filled\n N = parts (= kit slots); objects = the problem's objects")
+    for backend, series in (("fast_downward", KITTING_SIZES), ("pyperplan", KITTING_PYPERPLAN)):
+        if backend == "pyperplan" and args.quick:
+            continue
+        print(f"\n  {backend}" + (" lama-first" if backend == "fast_downward" else " (gbf, hff)"))
+        print(HEADER.replace("   atoms", " objects") if backend != "fast_downward" else
+              HEADER.replace("   atoms", " objects") + FD_HEADER)
+        for n in [m for m in sizes if m in series]:
+            board = Blackboard()
+            cell.seed(board, n)
+            setup = Setup("kitting", board, cell.DOMAIN, cell.SYMBOLS, manager, cell.GOAL, backend,
+                          tmp / f"kitting-{backend}-{n}", cell.ACTIONS)
+            try:
+                r = measure(setup, args.repeat)
+            except Exception as error:  # noqa: BLE001 - the cap
+                print(f"  {n:>4}  skipped: {type(error).__name__}: {str(error).splitlines()[0]}; larger N skipped")
+                setup.close()
+                break
+            r["atoms"] = len(setup.kb.objects)
+            out["fd" if backend == "fast_downward" else "pyperplan"][n] = r
+            print(_row(n, r, fd=backend == "fast_downward"), flush=True)
+            setup.close()
+    largest = max(out["fd"]) if out["fd"] else None
+    if largest is None:
+        return out
+    board = Blackboard()
+    cell.seed(board, largest, slot_kinds=None)
+    with board.transaction() as tx:  # the unsolvable twin: one more slot, of a kind no part has
+        tx.add("slot_gear", "location", kind="kit", part_kind="gear", tray="tray_0")
+    setup = Setup("kitting-unsolvable", board, cell.DOMAIN, cell.SYMBOLS, manager, cell.GOAL, "fast_downward",
+                  tmp / "kitting-unsolvable", cell.ACTIONS)
+    mission = setup.planner.parse_mission({"name": "kit", "goal": cell.GOAL})
+    samples, cpu = [], []
+    for _ in range(5):
+        start, start_cpu = time.perf_counter(), time.process_time()
+        found = setup.planner.diagnose(mission)
+        samples.append(time.perf_counter() - start)
+        cpu.append(time.process_time() - start_cpu)
+    start = time.perf_counter()
+    try:
+        setup.planner.plan(mission)
+        message = "planned?!"
+    except Exception as error:  # noqa: BLE001 - NoPlanError expected
+        message = str(error)
+    whole = time.perf_counter() - start
+    out["diagnosis"] = {"n": largest, "seconds": statistics.median(samples), "found": [str(f) for f in found],
+                        "planner": out["fd"][largest]["direct"], "whole": whole, "message": message,
+                        "cpu": statistics.median(cpu)}
+    print(f"\n  unsolvable twin at N = {largest} (+ a slot of a kind no part has): diagnosis "
+          f"{statistics.median(samples):.3f} s wall, {statistics.median(cpu):.3f} s cpu (medians of 5), found "
+          f"{', '.join(map(str, found))}; repac plan() end to end {whole:.2f} s:\n    {message}")
+    setup.close()
+    board = Blackboard()
+    cell.seed(board, largest)
+    setup = Setup("kitting-timeout", board, cell.DOMAIN, cell.SYMBOLS, manager, cell.GOAL, "fast_downward",
+                  tmp / "kitting-timeout", cell.ACTIONS, timeout=0.5)
+    start = time.perf_counter()
+    try:
+        setup.planner.plan(setup.planner.parse_mission({"name": "kit", "goal": cell.GOAL}))
+        outcome = "planned"
+    except Exception as error:  # noqa: BLE001 - PlannerTimeout expected
+        outcome = type(error).__name__
+    out["timeout"] = time.perf_counter() - start
+    print(f"  a 0.5 s time limit at N = {largest}: plan() returned ({outcome}) after {out['timeout']:.2f} s")
+    setup.close()
+    return out
+
+
+def _cpu_ratio(r: dict[str, object]) -> float:
+    """repac's cost in cpu (the planner subprocesses', plus its own in-process time) over the direct
+    run's: what the wall ratio measures, without the noise of a shared machine."""
+    return (r["repac_cpu"] + r["inside"]) / r["direct_cpu"]
+
+
+def kitting_verdicts(out: dict[str, object]) -> None:
+    for backend, key in (("fast_downward", "fd"), ("pyperplan", "pyperplan")):
+        for n, r in sorted(out[key].items()):
+            print(verdict(r["ratio"] <= 1.1, f"kitting N = {n}: repac/direct ({backend}) {r['ratio']:.2f}x wall, "
+                                             f"{_cpu_ratio(r):.2f}x cpu (target <= 1.1x)"))
+    d = out.get("diagnosis")
+    if d:
+        ratio = d["seconds"] / d["planner"]
+        print(verdict(d["seconds"] <= 0.5, f"kitting unsolvable diagnosis at N = {d['n']}: {d['seconds']:.3f} s "
+                                           f"(cpu {d['cpu']:.3f} s; target <= 0.5 s)"))
+        print(verdict(ratio <= 0.2, f"kitting diagnosis / planner's own time on the solvable twin: {ratio:.3f}x "
+                                    f"({d['planner']:.2f} s; target <= 0.2x)"))
+    if "timeout" in out:
+        print(verdict(out["timeout"] <= 0.5 + 0.3, f"a 0.5 s time limit ends plan() after {out['timeout']:.2f} s "
+                                                   "(target about 0.5 s, margin 0.3 s)"))
 
 
 if __name__ == "__main__":

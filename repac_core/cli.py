@@ -107,12 +107,19 @@ def _run_plan(manager: SkillsManager, args: argparse.Namespace) -> int:
 
 
 def _mission(manager: SkillsManager, args: argparse.Namespace) -> int:
-    """``repac mission``: signals as for ``repac run``."""
+    """``repac mission``: signals as for ``repac run``.
+
+    Exit status: 0 achieved (or planned, with ``--plan-only``), 1 a task failed or the goal was
+    not reached, 2 bad input (raised: the configuration, mission, domain, symbol map or action
+    table), 3 planning failed (no plan exists, the planner timed out or crashed), 130 / 143 stopped
+    by SIGINT / SIGTERM."""
     with StopOnSignals("repac mission") as guard:
         return guard.exit_code(_run_mission(manager, args))
 
 
 def _run_mission(manager: SkillsManager, args: argparse.Namespace) -> int:
+    from .backend import PlannerCrash, PlanningFailure  # stage 3 only
+
     app = Application.from_file(args.config, manager=manager)
     try:
         planner = app.planner
@@ -127,6 +134,11 @@ def _run_mission(manager: SkillsManager, args: argparse.Namespace) -> int:
             return 0
         app.tasks.on_progress = _StepPrinter()
         report = app.run_mission(mission, args.backend, on_event=lambda text: print(f"-- {text}", flush=True))
+    except (*PlanningFailure, PlannerCrash) as error:
+        kind = {"NoPlanError": "no plan", "PlannerTimeout": "planner timeout"}.get(type(error).__name__,
+                                                                                 "planner crash")
+        print(f"repac: {kind}: {error}", file=sys.stderr)
+        return EXIT_PLANNING_FAILED
     finally:
         app.close()
     print(report.summary())
@@ -160,6 +172,10 @@ def _narrowing(pairs: list[str]) -> dict[str, dict[str, str]]:
             raise RepacError(f"--narrow: expected SKILL.OBJECT=TYPE, got {pair!r}")
         narrow.setdefault(skill, {})[name] = type_name
     return narrow
+
+
+#: ``repac mission``'s status when planning failed (0 ok, 1 task failed, 2 bad input).
+EXIT_PLANNING_FAILED = 3
 
 
 def _domain_generate(manager: SkillsManager, args: argparse.Namespace) -> int:
