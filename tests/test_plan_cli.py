@@ -169,4 +169,5 @@ def test_a_planner_process_that_crashes_exits_3_with_its_own_message(manager, ca
     monkeypatch.setitem(manager.planners, "crashing", dataclasses.replace(manager.planners["pyperplan"],
                                                                           name="crashing", value=Crashing))
     code, _, err = repac(manager, capsys, *_files("gripper"), "--backend", "crashing")
-    assert code == 3 and err.startswith("repac plan: the planner crashed: pyperplan failed (exit -11)")
+    assert code == 3 and err.startswith(
+        "repac plan: the planner crashed: planner 'pyperplan' crashed (killed by signal 11)")
