@@ -1,0 +1,15 @@
+"""repac over Eclipse Zenoh: serve a robot controller as a cell, use it from elsewhere.
+
+- :func:`connect` / :class:`RemoteCell`: a served cell with the task API of a local
+  :class:`repac_core.app.Application` (``submit``, ``run``, ``run_mission``, ``hold``...);
+- :class:`CellServer`: serves an Application (``repac serve`` builds one);
+- :func:`session_config`: zenoh configuration with repac's safe defaults (loopback, no multicast).
+"""
+
+from .client import RemoteCell, RemoteMissionReport, RemoteTask, connect
+from .errors import CellLost, CellNotFound, PayloadError, RemoteError
+from .server import CellServer
+from .zconfig import DEFAULT_ENDPOINT, session_config
+
+__all__ = ["DEFAULT_ENDPOINT", "CellLost", "CellNotFound", "CellServer", "PayloadError", "RemoteCell",
+           "RemoteError", "RemoteMissionReport", "RemoteTask", "connect", "session_config"]

@@ -1,0 +1,77 @@
+"""Zenoh session configuration with repac's safe defaults.
+
+zenoh's own defaults listen on every interface and scout by multicast. A repac cell
+listens on ``tcp/127.0.0.1:7447`` only and never scouts by multicast, unless told
+otherwise: by ``--listen`` / ``--connect`` or by a zenoh configuration file (JSON5,
+zenoh's own format: authentication, TLS, other endpoints). Keys the file leaves unset
+get repac's safe values; keys it sets are kept.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from pathlib import Path
+
+import zenoh
+
+from .errors import RemoteError
+
+DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
+
+
+def session_config(*, listen: Sequence[str] | None = None, connect: Sequence[str] | None = None,
+                   file: str | Path | None = None, open_timeout: float = 5.0) -> zenoh.Config:
+    """A peer configuration: ``listen`` for a served cell, ``connect`` for a client.
+
+    ``listen=None`` with no file: loopback only (:data:`DEFAULT_ENDPOINT` for a cell is
+    chosen by the caller). A client fails to open when none of ``connect`` answers
+    within ``open_timeout`` seconds, instead of waiting for ever.
+    """
+    config = _from_file(file) if file else zenoh.Config()
+    unset = zenoh.Config()
+    _default(config, unset, "mode", "peer")
+    _default(config, unset, "scouting/multicast/enabled", False)
+    if listen is not None:
+        config.insert_json5("listen/endpoints", json.dumps(list(listen)))
+    elif _is_default(config, unset, "listen/endpoints"):
+        config.insert_json5("listen/endpoints", "[]")
+    if connect is not None:
+        config.insert_json5("connect/endpoints", json.dumps(list(connect)))
+    if json.loads(config.get_json("connect/endpoints")):
+        _default(config, unset, "connect/exit_on_failure", True)
+        _default(config, unset, "connect/timeout_ms", int(open_timeout * 1000))
+    return config
+
+
+def endpoints(config: zenoh.Config, which: str) -> list[str]:
+    """The ``listen`` or ``connect`` endpoints of a configuration, for messages."""
+    value = json.loads(config.get_json(f"{which}/endpoints"))
+    return value if isinstance(value, list) else []
+
+
+def _from_file(path: str | Path) -> zenoh.Config:
+    if not Path(path).is_file():
+        raise RemoteError(f"zenoh configuration {path}: no such file")
+    try:
+        return zenoh.Config.from_file(str(path))
+    except Exception as error:  # noqa: BLE001 - zenoh raises its own ZError with the reason
+        raise RemoteError(f"zenoh configuration {path}: {error}") from error
+
+
+def _is_default(config: zenoh.Config, unset: zenoh.Config, key: str) -> bool:
+    return config.get_json(key) == unset.get_json(key)
+
+
+def _default(config: zenoh.Config, unset: zenoh.Config, key: str, value: object) -> None:
+    if _is_default(config, unset, key):
+        config.insert_json5(key, json.dumps(value))
+
+
+def open_session(config: zenoh.Config, what: str) -> zenoh.Session:
+    """Open a session; a failure (nothing answers, refused credentials) names the endpoints."""
+    try:
+        return zenoh.open(config)
+    except Exception as error:  # noqa: BLE001 - zenoh's ZError carries the reason
+        where = ", ".join(endpoints(config, "connect") or endpoints(config, "listen")) or "no endpoint"
+        raise RemoteError(f"{what}: cannot open a zenoh session on {where}: {error}") from error
