@@ -79,9 +79,15 @@ class CellServer:
                 previous_task(what, task)
             self.publish("task", {"event": what, **state.task_state(task)})
         app.controller.on_task = on_task
-        board = app.services.get("blackboard")
-        if board is not None and callable(getattr(board, "subscribe", None)):
+        board = self._board()
+        if board is not None:
             board.subscribe(lambda changes: self.publish("blackboard", state.changes(changes)))
+
+    def _board(self) -> Any:
+        """The Blackboard itself (the ``blackboard`` service is its binding to the skills), or None."""
+        service = self.app.services.get("blackboard")
+        board = getattr(service, "board", service)
+        return board if callable(getattr(board, "subscribe", None)) else None
 
     # -- queries -----------------------------------------------------------------------
     def _handler(self, what: str, handle: Callable[[str, bytes | None], Any]) -> Callable[[zenoh.Query], None]:
@@ -113,7 +119,7 @@ class CellServer:
 
     def _blackboard(self, key: str, payload: bytes | None) -> Any:
         request(key, payload, {})
-        board = self.app.services.get("blackboard")
+        board = self._board()
         if board is None:
             raise RepacError(f"cell {self.name!r} has no blackboard (expansion stage {self.app.config.stage})")
         return {"objects": [item.to_dict() for item in board]}
