@@ -74,4 +74,6 @@ def open_session(config: zenoh.Config, what: str) -> zenoh.Session:
         return zenoh.open(config)
     except Exception as error:  # noqa: BLE001 - zenoh's ZError carries the reason
         where = ", ".join(endpoints(config, "connect") or endpoints(config, "listen")) or "no endpoint"
-        raise RemoteError(f"{what}: cannot open a zenoh session on {where}: {error}") from error
+        reason = str(error).split(" at /", 1)[0]  # zenoh appends the Rust source location
+        raise RemoteError(f"{what}: cannot open a zenoh session on {where} (nothing answered, or the "
+                          f"credentials were refused): {reason}") from error
