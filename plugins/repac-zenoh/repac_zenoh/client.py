@@ -44,11 +44,16 @@ class RemoteTask:
         self._finished = threading.Event()
 
     def _update(self, data: Mapping[str, Any]) -> None:
-        self.plan, self.status = data["plan"], TaskStatus(data["status"])
-        self.current_step, self.steps = data["current_step"], list(data["steps"])
-        self.results, self.started, self.finished = data["results"], data["started"], data["finished"]
-        self.failure = StepFailure(**data["failure"]) if data["failure"] else None
-        self.done_steps = [s for s in self.steps if s in self.results]
+        # events of different keys arrive on different threads: a task snapshot taken when the task
+        # started may come after a step's progress, so what is known never goes back
+        self.plan, self.steps = data["plan"], list(data["steps"])
+        if self.status not in FINISHED:
+            self.status = TaskStatus(data["status"])
+        self.current_step = max(self.current_step, data["current_step"])
+        self.results = {**self.results, **data["results"]}
+        self.started, self.finished = data["started"], data["finished"] or self.finished
+        self.failure = StepFailure(**data["failure"]) if data["failure"] else self.failure
+        self.done_steps += [s for s in self.steps if s in self.results and s not in self.done_steps]
         if self.status in FINISHED:
             self._finished.set()
 
@@ -305,6 +310,8 @@ class RemoteCell:
     def _on_liveliness(self, sample: zenoh.Sample) -> None:
         alive = sample.kind == zenoh.SampleKind.PUT
         if alive:
+            with self._lock:  # a restarted cell counts its tasks from 1 again: forget the lost ones
+                self._tasks = {i: t for i, t in self._tasks.items() if not t.lost}
             self._alive.set()
         else:
             self._alive.clear()
