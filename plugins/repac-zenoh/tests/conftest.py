@@ -15,6 +15,8 @@ from pathlib import Path
 import pytest
 
 REPAC = str(Path(sys.executable).with_name("repac"))
+SYMBOLIC = [sys.executable, str(Path(__file__).with_name("symbolic_cell.py")), "{port}", "{name}",
+            "{folder}/board.sqlite"]
 START_TIMEOUT = 120.0  # a busy 2-core machine loads every plugin slowly
 
 
@@ -27,14 +29,18 @@ def free_port() -> int:
 class Served:
     """One ``repac serve`` process; ``endpoint`` is where it listens."""
 
-    def __init__(self, folder: Path, name: str, config: str, *extra: str, port: int | None = None) -> None:
+    def __init__(self, folder: Path, name: str, config: str, *extra: str, port: int | None = None,
+                 args: list[str] | None = None) -> None:
         self.folder, self.name = folder, name
         self.port = port or free_port()
         self.endpoint = f"tcp/127.0.0.1:{self.port}"
-        (folder / "repac.toml").write_text(config, encoding="utf-8")
-        self.args = [REPAC, "serve", "--config", str(folder / "repac.toml"), "--name", name, *extra]
-        if "--zenoh-config" not in extra:
-            self.args += ["--listen", self.endpoint]
+        if args is not None:  # another serving program (a cell script of these tests)
+            self.args = [arg.format(port=self.port, name=name, folder=folder) for arg in args]
+        else:
+            (folder / "repac.toml").write_text(config, encoding="utf-8")
+            self.args = [REPAC, "serve", "--config", str(folder / "repac.toml"), "--name", name, *extra]
+            if "--zenoh-config" not in extra:
+                self.args += ["--listen", self.endpoint]
         self.start()
 
     def start(self) -> None:
@@ -106,6 +112,12 @@ def client(cell):
 
 
 @pytest.fixture
+def symbolic() -> list[str]:
+    """The command line of a stage-3 cell with no robot (``symbolic_cell.py``), for ``serve(args=...)``."""
+    return SYMBOLIC
+
+
+@pytest.fixture
 def port() -> int:
     """A free TCP port on loopback."""
     return free_port()
@@ -117,10 +129,10 @@ def serve(tmp_path) -> Iterator:
     started: list[Served] = []
 
     def start(name: str, config: str = STAGE1, *extra: str, port: int | None = None,
-              folder: Path | None = None) -> Served:
+              folder: Path | None = None, args: list[str] | None = None) -> Served:
         where = folder or tmp_path / f"{name}-{len(started)}"
         where.mkdir(exist_ok=True)
-        served = Served(where, name, config, *extra, port=port)
+        served = Served(where, name, config, *extra, port=port, args=args)
         started.append(served)
         return served
     yield start
