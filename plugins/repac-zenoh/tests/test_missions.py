@@ -41,3 +41,20 @@ def test_a_bad_mission_is_refused_with_the_planners_message(serve, symbolic):
         with pytest.raises(RemoteError, match="goal"):
             cell.run_mission({"name": "odd", "goal": "(no-such-predicate table)"}, timeout=60)
         assert cell.blackboard() == before
+
+
+def test_repac_remote_mission_prints_the_report(serve, symbolic, tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    served = serve("cellC", args=symbolic)
+    mission = tmp_path / "refill.yaml"
+    mission.write_text('goal: "(forall (?s - slot) (slot-filled ?s))"\n', encoding="utf-8")
+    repac = str(Path(sys.executable).with_name("repac"))
+    done = subprocess.run([repac, "remote", "cellC", "--connect", served.endpoint, "mission", str(mission)],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert "mission 'refill': achieved after 1 attempt(s)" in done.stdout
+    assert "-- attempt 1: planned 4 step(s)" in done.stdout
+    assert done.stdout.count("(place_brick) done") == 2

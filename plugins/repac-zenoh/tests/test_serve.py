@@ -95,3 +95,14 @@ def test_nothing_listening_is_an_error_naming_the_cell_and_endpoint(port):
     endpoint = f"tcp/127.0.0.1:{port}"
     with pytest.raises(RemoteError, match=f"cell 'cell1': cannot open a zenoh session on {endpoint}"):
         connect("cell1", connect=[endpoint], timeout=1)
+
+
+def test_each_served_cell_gets_its_own_blackboard_file(serve):
+    config = '[application]\nname = "pair"\nstage = 2\n[components.blackboard]\npath = "shared.sqlite"\n'
+    first = serve("first", config, "--blackboard", "first.sqlite")
+    second = serve("second", config, "--blackboard", "second.sqlite", folder=first.folder)
+    for served in (first, second):
+        with connect(served.name, connect=[served.endpoint], timeout=10) as client:
+            assert client.config["components"]["blackboard"]["path"] == f"{served.name}.sqlite"
+            assert client.run(PLAN, timeout=60).status is TaskStatus.DONE
+    assert (first.folder / "first.sqlite").is_file() and (first.folder / "second.sqlite").is_file()
