@@ -10,8 +10,10 @@ import sys
 import threading
 from typing import Any
 
+from repac_core import RepacError
 from repac_core.app import Application
 from repac_core.config import DEFAULT_FILE, AppConfig, load_config
+from repac_core.task import FINISHED
 
 from .server import CellServer
 from .zconfig import DEFAULT_ENDPOINT, endpoints, session_config
@@ -38,6 +40,17 @@ def _config(args: argparse.Namespace) -> AppConfig | None:
     return config
 
 
+def _stop_unfinished(app: Application) -> None:
+    """SIGTERM ends the service: the running and queued tasks are stopped (the robot halts at the
+    next control cycle) rather than run to their end by ``Application.close``."""
+    for task in list(app.controller.history):
+        if task.status not in FINISHED:
+            try:
+                task.stop()
+            except RepacError:  # it finished meanwhile
+                pass
+
+
 def handler(manager: Any, args: argparse.Namespace) -> int:
     config = _config(args)
     app = Application(config, manager=manager)
@@ -55,6 +68,7 @@ def handler(manager: Any, args: argparse.Namespace) -> int:
     finally:
         if server is not None:
             server.close()
+        _stop_unfinished(app)
         app.close()
     print(f"cell {name!r} closed", file=sys.stderr, flush=True)
     return 0

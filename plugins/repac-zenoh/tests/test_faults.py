@@ -59,3 +59,17 @@ def test_repac_remote_run_says_which_steps_were_done_when_the_cell_dies(serve, t
             remote.communicate()
     assert remote.returncode == 3
     assert "cell 'cell1' lost during task 1 (step 2/2 'pause'); steps done: first" in err
+
+
+def test_sigterm_stops_the_running_task_and_withdraws_the_cell(serve):
+    served = serve("cell1")
+    gone, waiting = threading.Event(), threading.Event()
+    with connect("cell1", connect=[served.endpoint], timeout=10) as client:
+        client.subscribe(lambda e: waiting.set() if (e.skill, e.to_state) == ("wait", State.EXECUTE) else None)
+        client.on_liveliness(lambda alive: None if alive else gone.set())
+        client.submit(PLAN)
+        assert waiting.wait(60)
+        served.proc.terminate()
+        assert served.proc.wait(60) == 0  # not stuck behind the 600 s wait
+        assert gone.wait(30)
+    assert "cell 'cell1' closed" in served.proc.stdout.read()
