@@ -77,6 +77,27 @@ KEYS: tuple[Key, ...] = (
     Key("components.planner.refresh", "str", None, "a plan run to look at the world again before "
         "replanning"),
     Key("components.planner.attempts", "int", 3, "how often a mission is planned before it is given up"),
+    Key("watchdog.starting", "float or false", None, "seconds every skill may stay in STARTING at a stretch "
+        "before the watchdog aborts it (default: no limit, the work takes what it takes); false: no limit"),
+    Key("watchdog.execute", "float or false", None, "seconds every skill may stay in EXECUTE at a stretch "
+        "before the watchdog aborts it (default: no limit, the work takes what it takes); false: no limit"),
+    Key("watchdog.completing", "float or false", None, "seconds every skill may stay in COMPLETING at a stretch "
+        "before the watchdog aborts it (default: no limit, the work takes what it takes); false: no limit"),
+    Key("watchdog.holding", "float or false", 10.0, "seconds every skill may stay in HOLDING at a stretch "
+        "(it only reacts to a command); false: no limit"),
+    Key("watchdog.unholding", "float or false", 10.0, "seconds every skill may stay in UNHOLDING at a stretch "
+        "(it only reacts to a command); false: no limit"),
+    Key("watchdog.stopping", "float or false", 10.0, "seconds every skill may stay in STOPPING at a stretch "
+        "(it only reacts to a command); false: no limit"),
+    Key("watchdog.aborting", "float or false", 5.0, "seconds every skill may stay in ABORTING at a stretch "
+        "(it only reacts to a command); false: no limit"),
+    Key("watchdog.clearing", "float or false", 10.0, "seconds every skill may stay in CLEARING at a stretch "
+        "(it only reacts to a command); false: no limit"),
+    Key("watchdog.resetting", "float or false", None, "seconds every skill may stay in RESETTING "
+        "(default: no limit); false: no limit"),
+    Key("watchdog.skills", "table", {}, "per skill name, a table of the same state keys: "
+        "`[watchdog.skills.move_linear]` `execute = 30.0`; it wins over the skill's own `time_limits`, "
+        "which win over the keys above"),
 )
 
 

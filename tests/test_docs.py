@@ -281,6 +281,26 @@ def test_the_configuration_table_lists_exactly_the_keys_each_component_accepts()
         assert listed and set(listed[1].split(", ")) == documented, (component, message)
 
 
+def test_the_configuration_table_lists_every_watchdog_key_with_its_default() -> None:
+    """``[watchdog]``: one row per acting state (its default limit) and ``skills``, as the parser reads them."""
+    from repac_core.config import KEYS
+    from repac_core.errors import RepacError
+    from repac_core.limits import DEFAULT_LIMITS, parse_watchdog
+
+    documented = {k.path.split(".", 1)[1]: k.default for k in KEYS if k.path.startswith("watchdog.")}
+
+    def fail(key: str, problem: str) -> RepacError:
+        return RepacError(f"{key}: {problem}")
+
+    with pytest.raises(RepacError) as error:
+        parse_watchdog({"no_such_key": 1.0}, fail)
+    accepted = re.search(r"keys: ([a-z_, ]+)\)", str(error.value))
+    assert accepted and set(accepted[1].split(", ")) == set(documented), str(error.value)
+    defaults = {state.value.lower(): seconds for state, seconds in DEFAULT_LIMITS.items()}
+    assert {k: v for k, v in documented.items() if k != "skills"} == \
+        {k: defaults.get(k) for k in documented if k != "skills"}
+
+
 def test_the_install_page_names_every_plugin() -> None:
     """The pip command of the install page installs every distribution in plugins/ (as nox does)."""
     text = (DOCS / "install.md").read_text(encoding="utf-8")
