@@ -82,6 +82,10 @@ def _owners(distributions: dict[str, Distribution]) -> dict[str, set[str]]:
     """Top-level module -> the distributions providing it: ours from the source tree, the rest
     from what is installed (a module can come from several, e.g. ``mujoco``)."""
     owners = {m: {canonicalize_name(n) for n in d} for m, d in metadata.packages_distributions().items()}
+    for dist in metadata.distributions():  # extension modules at the top level (ruckig's one .so file),
+        for file in dist.files or ():      # which packages_distributions() names with their ABI suffix
+            if len(file.parts) == 1 and file.name.endswith((".so", ".pyd")):
+                owners.setdefault(file.name.split(".", 1)[0], set()).add(canonicalize_name(dist.metadata["Name"]))
     owners.update({p.name: {d.name} for d in distributions.values() for p in d.packages})
     return owners
 
