@@ -274,9 +274,6 @@ def test_the_configuration_table_lists_exactly_the_keys_each_component_accepts()
         with pytest.raises(RepacError) as error:
             read({"no_such_key": 1})
         message = str(error.value)
-        if component == "knowledge_base":  # it checks its two paths, each by name
-            assert "domain" in message and documented == {"domain", "symbols"}, message
-            continue
         listed = re.search(r"keys: ([a-z_, ]+?)(?:, or |\))", message)
         assert listed and set(listed[1].split(", ")) == documented, (component, message)
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import os
 import secrets
+import shutil
 import socket
 import subprocess
 import sys
@@ -78,10 +79,23 @@ def jupyterlab(root: Path, tmp_path: Path):
         log.close()
 
 
+#: The interactive tower of notebook 1 runs at real time for a user (about 10 s); the test serves a
+#: copy that runs it at a fifth of that (about 50 s), so that a busy page and kernel still find it
+#: moving when the Hold click lands (what is tested is the click -> kernel -> robot path, not speed).
+INTERACTIVE_PACE = ("dash.cell_view.pace = 1.0", "dash.cell_view.pace = 0.2")
+
+
 @pytest.fixture
 def lab(tmp_path):
-    with jupyterlab(NOTEBOOKS, tmp_path) as served:
-        yield served
+    served = tmp_path / "notebooks"
+    # without the paired percent scripts: jupytext would refuse the patched notebook as newer than its pair
+    shutil.copytree(NOTEBOOKS, served, ignore=shutil.ignore_patterns(".ipynb_checkpoints", "*.py"))
+    stage1 = served / "01_stage1_predefined_products.ipynb"
+    text = stage1.read_text(encoding="utf-8")
+    assert INTERACTIVE_PACE[0] in text, "notebook 1's interactive cell no longer sets the pace this test slows"
+    stage1.write_text(text.replace(*INTERACTIVE_PACE), encoding="utf-8")
+    with jupyterlab(served, tmp_path) as running:
+        yield running
 
 
 def _canvas_variance(png: bytes) -> float:
@@ -113,20 +127,35 @@ def test_stage1_in_jupyterlab(lab) -> None:
             page.wait_for_selector("text=the kernel is free -- use the buttons above", timeout=240_000)
             hold = page.locator(".repac-hold button, button.repac-hold").first
             status = page.locator(".repac-task-status").first
-            page.wait_for_function("() => [...document.querySelectorAll('.repac-task-status')]"
-                                   ".some(e => e.textContent.includes('running'))", timeout=30_000)
-            time.sleep(3)
-            hold.scroll_into_view_if_needed()
-            hold.click()
-            # held inside a motion (the skill shows HELD) or between two steps (the task waits)
             try:
                 page.wait_for_function("() => [...document.querySelectorAll('.repac-task-status')]"
-                                       ".some(e => e.textContent.includes('held'))", timeout=30_000)
+                                       ".some(e => e.textContent.includes('running'))", timeout=60_000)
+            except sync_api.TimeoutError:
+                page.screenshot(path=str(SHOTS / "stage1_not_running.png"))
+                raise AssertionError("the started tower never showed as running: status {!r}, message {!r}".format(
+                    [e.text_content() for e in page.locator(".repac-task-status").all()],
+                    page.locator(".repac-message").first.text_content())) from None
+            hold.scroll_into_view_if_needed()
+            hold.click()
+            # the kernel acknowledges the click in the panel's message line, then the robot holds:
+            # held inside a motion (the skill shows HELD) or between two steps (the task waits)
+            try:
+                page.wait_for_function("() => [...document.querySelectorAll('.repac-message')]"
+                                       ".some(e => e.textContent.includes('hold: the robot brakes'))", timeout=60_000)
             except sync_api.TimeoutError:
                 page.screenshot(path=str(SHOTS / "stage1_hold_failed.png"))
-                raise AssertionError("Hold did not hold: status {!r}, message {!r}, button disabled {}".format(
-                    status.text_content(), page.locator(".repac-message").first.text_content(),
-                    hold.is_disabled())) from None
+                raise AssertionError("the Hold click never reached the kernel: status {!r}, message {!r}, button "
+                                     "disabled {}".format(status.text_content(),
+                                                          page.locator(".repac-message").first.text_content(),
+                                                          hold.is_disabled())) from None
+            try:
+                page.wait_for_function("() => [...document.querySelectorAll('.repac-task-status')]"
+                                       ".some(e => e.textContent.includes('held'))", timeout=60_000)
+            except sync_api.TimeoutError:
+                page.screenshot(path=str(SHOTS / "stage1_hold_failed.png"))
+                raise AssertionError("the kernel took the hold but the robot did not hold: status {!r}, message {!r}"
+                                     .format(status.text_content(),
+                                             page.locator(".repac-message").first.text_content())) from None
             assert "held" in status.text_content()
             progress_held = page.locator(".repac-progress-text").first.text_content()
             time.sleep(2)
