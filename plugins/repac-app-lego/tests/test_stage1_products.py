@@ -83,10 +83,29 @@ def test_bad_product_data_names_file_and_field_before_anything_moves(
         prepare(manager, None, folder)
     message = str(caught.value)
     assert f"{folder / 'products.yaml'}: {field}: {problem}" in message
-    assert repac_main(["demo", "--data-dir", str(folder)]) == 2  # the CLI's error exit, no cell built
-    err = capsys.readouterr().err
-    assert field in err and problem in err
-    assert "stage 1 on the simulated LEGO cell" not in capsys.readouterr().out
+    capsys.readouterr()
+    assert repac_main(["demo", "--stage", "1", "--data-dir", str(folder)]) == 2  # the CLI's error exit
+    captured = capsys.readouterr()
+    assert field in captured.err and problem in captured.err
+    assert "stage 1 on the simulated LEGO cell" not in captured.out  # stage 1 never started: no cell, no plan ran
+    assert "brick 1/" not in captured.out
+
+
+def test_bad_stage1_data_does_not_keep_stages_2_and_3_from_running(
+        tmp_path, data_dir, capsys, monkeypatch) -> None:
+    """The README: with no --stage the three stages run in a row, a stage that cannot start
+    (bad data) does not keep the others from running, and the exit code is the highest."""
+    folder = _broken_copy(tmp_path, data_dir,
+                          lambda raw: raw["products"]["tower"]["bricks"][1].update(type="brick_2x3"))
+    monkeypatch.chdir(tmp_path)  # stages 2 and 3 make their blackboards in the working directory
+    assert repac_main(["demo", "--data-dir", str(folder)]) == 2
+    captured = capsys.readouterr()
+    assert "repac demo: stage 1: invalid product data" in captured.err
+    assert "products.tower.bricks[1].type: unknown brick type 'brick_2x3'" in captured.err
+    out = captured.out
+    assert "stage 1 on the simulated LEGO cell" not in out
+    assert "stage 2 on the simulated LEGO cell" in out and "=== stage 3 ===" in out
+    assert out.rstrip().endswith("stage 1: FAIL (exit 2); stage 2: PASS; stage 3: PASS")
 
 
 def test_demo_rejects_unknown_stages_and_options_of_another_stage(capsys) -> None:

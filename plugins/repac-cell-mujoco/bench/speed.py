@@ -22,10 +22,13 @@ from repac_cell_mujoco import MujocoCell  # noqa: E402
 DATA = HERE.parents[2] / "domains" / "lego"
 
 
-def timed(label: str, count: int, unit: str, fn) -> None:
+def timed(label: str, count, unit: str, fn) -> None:
+    """Time ``fn``; ``count`` is the number of ``unit`` it ran, or a function returning it
+    after the run (what was measured, not what was meant to run)."""
     start = time.perf_counter()
     fn()
     wall = time.perf_counter() - start
+    count = count() if callable(count) else count
     print(f"{label:<44s} {count / wall:>10.0f} {unit}/s  ({wall / count * 1e3:.3f} ms each)")
 
 
@@ -37,7 +40,15 @@ def main() -> None:
     m, d = cell.model, cell.mjdata
     print(f"awake trees after 1 s: {d.ntree_awake} of {m.ntree}")
     timed("mj_step, arm holding, bricks resting", 5000, "steps", lambda: [mujoco.mj_step(m, d) for _ in range(5000)])
-    timed("settle(): Python control cycle (2 steps)", 2500, "cycles", lambda: cell.settle(10.0))
+    cycles = [0]
+
+    def count_cycle() -> None:
+        cycles[0] += 1
+
+    cell.on_cycle = count_cycle  # counts the control cycles settle() really runs
+    timed(f"settle(): Python control cycle ({cell.substeps} steps)", lambda: cycles[0], "cycles",
+          lambda: cell.settle(10.0))
+    cell.on_cycle = None
     motion = cell.move_joints(np.radians([40, 20, -10, 30, 60, 20]), 1.0)
     cycles = [0]
 
@@ -54,8 +65,9 @@ def main() -> None:
     target = (pose[0], pose[1] - 0.1, pose[2] - 0.1, *pose[3:])
     timed("solve_ik from the current setpoint", 200, "solves", lambda: [cell.solve_ik(target) for _ in range(200)])
     timed("plan move_linear over 0.14 m", 50, "plans", lambda: [cell.move_linear(target, 0.5) for _ in range(50)])
-    cell.capture("overhead")
-    timed("capture RGB + depth 320x240", 50, "frames", lambda: [cell.capture("overhead") for _ in range(50)])
+    frame = cell.capture("overhead")
+    height, width = frame.rgb.shape[:2]  # the size rendered, not a number written here
+    timed(f"capture RGB + depth {width}x{height}", 50, "frames", lambda: [cell.capture("overhead") for _ in range(50)])
 
 
 if __name__ == "__main__":

@@ -17,7 +17,6 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import math  # noqa: E402
 import threading  # noqa: E402
-import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 from typing import Any  # noqa: E402
 
@@ -91,11 +90,35 @@ def pick_steps(cell, brick: str = "brick2") -> list[dict[str, Any]]:
             step("move_linear", offset=[0, 0, 0.05], velocity=0.2)]
 
 
-def wait_for(condition, timeout: float = 10.0) -> None:
-    deadline = time.monotonic() + timeout
-    while not condition():
-        assert time.monotonic() < deadline, "timed out"
-        time.sleep(0.0005)
+def moving(app: Application, step_index: int, progress: float) -> bool:
+    """True while the running task's step ``step_index`` is a motion past ``progress`` (0..1)."""
+    task = app.controller.current
+    skill = task.skill if task is not None and task.current_step == step_index else None
+    motion = getattr(skill, "motion", None)
+    return motion is not None and motion.progress > progress
+
+
+def command_when(app: Application, cell, when, command, look=None) -> dict[str, Any]:
+    """Issue ``command`` (a controller method) from another thread at the first control
+    cycle where ``when()`` is true, while the cell waits for it: the command lands at a
+    chosen point of the simulated motion however fast or slow the machine runs (the robot
+    is paced by the test, not raced). Returns what was seen then: the motion's ``progress``,
+    the ``tcp`` position and what ``look()`` returned (``look``)."""
+    seen: dict[str, Any] = {}
+
+    def cycle() -> None:
+        if seen or not when():
+            return
+        task = app.controller.current
+        seen["progress"] = task.skill.motion.progress
+        seen["tcp"] = np.array(cell.tcp_pose()[:3])
+        seen["look"] = look() if look is not None else None
+        sender = threading.Thread(target=command)  # a command from another thread
+        sender.start()
+        sender.join()  # the next cycle comes after the command was posted
+
+    cell.on_cycle = cycle
+    return seen
 
 
 # -- the skills reach their targets ------------------------------------------------------
@@ -147,24 +170,33 @@ def test_hold_mid_motion_brakes_within_limits_stays_and_continues(manager: Skill
     try:
         start = np.array(cell.tcp_pose()[:3])
         goal = (*(start + [0.0, -0.3, -0.1]), *cell.tcp_pose()[3:])
+        seen = command_when(app, cell, lambda: moving(app, 0, 0.2), app.controller.hold)
+        held_cycles: list[float] = []  # control cycles run by the task's thread while the task is HELD
+        watch = cell.on_cycle
+
+        def cycle() -> None:
+            watch()
+            if app.controller.current is not None and app.controller.current.status is TaskStatus.HELD \
+                    and threading.current_thread() is not threading.main_thread():
+                held_cycles.append(cell.time)
+
+        cell.on_cycle = cycle
         task = app.submit(app.parse_plan({"steps": [step("move_linear", pose=list(goal), velocity=0.1)]}))
-        wait_for(lambda: task.skill is not None and task.skill.motion is not None
-                 and task.skill.motion.progress > 0.2)
-        threading.Thread(target=app.controller.hold).start()  # a command from another thread
-        wait_for(lambda: task.status is TaskStatus.HELD)
+        assert task.wait_until(TaskStatus.HELD, timeout=30) is TaskStatus.HELD, task.failure
         skill = task.skill
         assert skill.state is State.HELD
-        assert 0.2 < skill.motion.progress < 0.9
+        assert 0.2 < seen["progress"] < skill.motion.progress < 0.9  # braked after the command, short of the end
         held_time, held_q, held_tcp = cell.time, cell.joint_positions(), np.array(cell.tcp_pose()[:3])
-        time.sleep(0.05)
-        assert cell.time == held_time and cell.joint_positions() == held_q  # nobody steps: frozen
         cell.settle(0.5)  # let time pass on purpose: the servos hold the position
         assert np.linalg.norm(np.array(cell.tcp_pose()[:3]) - held_tcp) < 2e-5
+        assert cell.time > held_time and skill.state is State.HELD
         cycles_when_held = len(cell.setpoints)
         app.controller.unhold()
         assert task.wait(30) is TaskStatus.DONE, task.failure
     finally:
         app.close()
+    assert held_cycles == []  # frozen means frozen: nobody stepped the cell while HELD
+    assert held_q != cell.joint_positions()
     assert len(cell.setpoints) > cycles_when_held  # it did continue
     assert np.allclose(cell.tcp_pose()[:3], goal[:3], atol=5e-5)  # ... to the same target
     refs = np.array(cell.setpoints)
@@ -189,14 +221,12 @@ def test_blended_steps_round_the_corner_and_hold_brakes_on_the_next_line(manager
         start = np.array(cell.tcp_pose()[:3])
         via, goal = start + [0.0, 0.0, -0.05], start + [0.0, -0.25, -0.05]
         down = list(cell.tcp_pose()[3:])
+        seen = command_when(app, cell, lambda: moving(app, 1, 0.3), app.controller.hold)
         task = app.submit(app.parse_plan({"steps": [
             step("move_linear", id="down", pose=[*via, *down], velocity=0.5, zone=0.02),
             step("move_linear", id="across", pose=[*goal, *down], velocity=0.1)]}))
-        wait_for(lambda: task.current_step == 1 and task.skill is not None and task.skill.motion is not None
-                 and task.skill.motion.progress > 0.3)
-        threading.Thread(target=app.controller.hold).start()
-        wait_for(lambda: task.status is TaskStatus.HELD)
-        assert 0.3 < task.skill.motion.progress < 0.95
+        assert task.wait_until(TaskStatus.HELD, timeout=30) is TaskStatus.HELD, task.failure
+        assert 0.3 < seen["progress"] < task.skill.motion.progress < 0.95
         held = np.array(cell.tcp_pose()[:3])
         app.controller.unhold()
         assert task.wait(30) is TaskStatus.DONE, task.failure
@@ -218,12 +248,12 @@ def test_blended_steps_round_the_corner_and_hold_brakes_on_the_next_line(manager
 def test_stop_and_abort_leave_the_arm_still_and_the_brick_held(app: Application, cell, command: str) -> None:
     far = (0.45, -0.2, 0.9, *DOWN)
     plan = app.parse_plan({"steps": [*pick_steps(cell), step("move_to_pose", pose=list(far), velocity=0.05)]})
+    seen = command_when(app, cell, lambda: moving(app, 5, 0.1), getattr(app.controller, command),
+                        look=lambda: np.array(cell.brick_pose("brick2")[:3]))
     task = app.submit(plan)
-    wait_for(lambda: task.current_step == 5 and task.skill is not None and task.skill.motion is not None
-             and task.skill.motion.progress > 0.1)
-    offset = np.array(cell.brick_pose("brick2")[:3]) - np.array(cell.tcp_pose()[:3])
-    getattr(app.controller, command)()
     status = task.wait(30)
+    assert "progress" in seen, "the command was never sent"
+    offset = seen["look"] - seen["tcp"]
     assert status is (TaskStatus.STOPPED if command == "stop" else TaskStatus.FAILED)
     assert task.failure.step == "step6"
     cell.settle(1.0)
