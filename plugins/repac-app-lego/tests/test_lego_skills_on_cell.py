@@ -4,7 +4,6 @@ controller, with a real SQLite blackboard (no mocks)."""
 from __future__ import annotations
 
 import math
-import time
 
 import pytest
 from repac_core import CompositeSkill, StateMachine
@@ -118,44 +117,61 @@ def test_the_plan_files_are_up_to_date(data):
             f"regenerate with: python -m repac_app_lego.stage2_products ({product})")
 
 
-def wait_for(condition, timeout: float = 20.0) -> None:
-    import time
+def command_when(stage, when, command) -> dict:
+    """Send ``command`` from another thread at the first control cycle where ``when()`` is
+    true, while the cell waits for it to be posted: the command lands at a chosen point of
+    the simulated run however busy the machine is (the test paces the robot, never races it).
+    Afterwards the returned dict holds the simulated ``time`` it was sent and, in
+    ``held_cycles``, the times of every cycle the task's thread ran while the task was HELD."""
+    import threading
 
-    end = time.monotonic() + timeout
-    while not condition():
-        assert time.monotonic() < end, "timed out"
-        time.sleep(0.001)
+    seen: dict = {"held_cycles": []}
+    cell, controller = stage.cell, stage.app.controller
+
+    def cycle() -> None:
+        task = controller.current
+        if threading.current_thread() is threading.main_thread() or task is None:
+            return  # the test's own settle(), or nothing running
+        if task.status is TaskStatus.HELD:
+            seen["held_cycles"].append(cell.time)
+        if "time" not in seen and when(task):
+            seen["time"] = cell.time
+            sender = threading.Thread(target=command)
+            sender.start()
+            sender.join()
+
+    cell.on_cycle = cycle
+    return seen
 
 
 def test_hold_and_unhold_reach_the_primitive_inside_pick_brick(stage):
     """A command from another thread: the state machine forwards it to the running child."""
-    import threading
-
     from repac_core import State
 
+    start = stage.cell.time
+    seen = command_when(stage, lambda task: task.current_step == 1 and stage.cell.time > start + 0.5,
+                        stage.app.controller.hold)
     task = stage.app.submit(stage.app.parse_plan({"steps": [assign("brick_2x4", "green"), pick()]}))
-    wait_for(lambda: task.current_step == 1 and stage.cell.time > 1.0)
-    threading.Thread(target=task.hold).start()
-    wait_for(lambda: task.status is TaskStatus.HELD)
+    assert task.wait_until(TaskStatus.HELD, timeout=30) is TaskStatus.HELD, task.failure
+    assert "time" in seen, "the hold was never sent"
     assert task.skill.state is State.HELD
-    # The running child was held too -- unless the hold came just as one child had ended and
-    # the next not begun (about 1 run in 50): then there is nothing to forward it to.
-    child = task.skill.flow_run.child
-    assert child is None or child.state in (State.HELD, State.COMPLETE, State.RESETTING, State.IDLE), child
+    child = task.skill.flow_run.child  # sent mid-motion: the running child was held too
+    assert child is not None and child.state is State.HELD, child
     frozen = stage.cell.time
-    time.sleep(0.2)
-    assert stage.cell.time == frozen, "nothing moves while the pick is HELD"
     assert stage.board.get("brick9")["location"] == "storage_0_1"  # nothing written while held
     task.unhold()
     assert task.wait(30) is TaskStatus.DONE, task.failure
+    assert seen["held_cycles"] == [], "nothing moves while the pick is HELD"
     assert stage.cell.time > frozen and stage.cell.held_object() == "brick9"
     assert stage.board.get("brick9")["location"] == "gripper"
 
 
 def test_an_aborted_pick_writes_nothing_to_the_blackboard(stage):
     before = stage.board.to_json()
+    start = stage.cell.time
+    seen = command_when(stage, lambda task: task.current_step == 1 and stage.cell.time > start + 0.5,
+                        stage.app.controller.abort)
     task = stage.app.submit(stage.app.parse_plan({"steps": [assign("brick_2x4", "green"), pick()]}))
-    wait_for(lambda: task.current_step == 1 and stage.cell.time > 1.0)
-    task.abort()
-    assert task.wait(30) is TaskStatus.FAILED and task.failure.skill == "pick_brick"
+    assert task.wait(30) is TaskStatus.FAILED and task.failure.skill == "pick_brick", task.failure
+    assert "time" in seen
     assert stage.board.to_json() == before

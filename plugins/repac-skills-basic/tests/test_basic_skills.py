@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import logging
-import threading
 import time
 
 import pytest
@@ -26,22 +25,33 @@ def test_wait_waits_for_its_duration(manager):
     assert results["waited"] >= 0.05
 
 
+def _step_until(skill, *states: State) -> None:
+    """Drive ``skill`` ourselves, one control cycle at a time, until it is in one of ``states``."""
+    for _ in range(100_000):
+        if skill.step() in states:
+            return
+    raise AssertionError(f"{skill.name} never reached {states}, still {skill.state}")
+
+
 def test_time_spent_held_does_not_count_as_waiting(manager):
+    """The test steps the skill itself and commands it between two steps: nothing races.
+    The time it is held is long (time passing on purpose, not a synchronisation); what
+    is asserted is an inequality between intervals the test brackets, whatever the load."""
     skill = manager.create("wait")
+    started = time.monotonic()
     skill.start(duration=0.1)
-    driver = threading.Thread(target=skill.spin)
-    driver.start()
-    while skill.state is not State.EXECUTE:
-        time.sleep(0.001)
-    skill.hold()
-    while skill.state is not State.HELD:
-        time.sleep(0.001)
-    time.sleep(0.2)
-    assert skill.state is State.HELD
+    _step_until(skill, State.EXECUTE)
+    skill.hold()  # between two cycles: the wait has run at most one of its own
+    _step_until(skill, State.HELD)
+    held_from = time.monotonic()
+    time.sleep(0.3)
+    assert skill.step() is State.HELD  # nobody unheld it: a step does nothing
+    held_for = time.monotonic() - held_from  # inside the span the skill spends HELD
     skill.unhold()
-    driver.join(5)
+    _step_until(skill, State.COMPLETE)
+    total = time.monotonic() - started
     waited = skill.reset()["waited"]
-    assert 0.1 <= waited < 0.2
+    assert 0.1 <= waited <= total - held_for  # the held 0.3 s are not counted
 
 
 def test_a_negative_duration_aborts_with_the_reason(manager):
