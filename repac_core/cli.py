@@ -22,6 +22,7 @@ from .errors import RepacError
 from .interrupts import Interrupted, StopOnSignals
 from .manager import SkillsManager
 from .plan import load_plan
+from .plan_check import check_plan
 from .plan_cli import add_plan_command
 from .plugins import call_each
 from .reuse import SkillSet, format_reuse, reuse_report
@@ -95,6 +96,8 @@ def _run_plan(manager: SkillsManager, args: argparse.Namespace) -> int:
     app = Application.from_file(None, manager=manager) if config is None else Application(config, manager=manager)
     try:
         plan = app.load_plan(args.plan)
+        if args.check:
+            return _check_plan(app, plan)
         app.tasks.on_progress = _StepPrinter()
         task = app.run(plan)
     finally:
@@ -104,6 +107,23 @@ def _run_plan(manager: SkillsManager, args: argparse.Namespace) -> int:
         return 0
     print(f"plan {plan.name!r} {task.status}: {task.failure}", file=sys.stderr)
     return 1
+
+
+def _check_plan(app: Application, plan: Any) -> int:
+    """``repac run PLAN --check``: the plan loaded (skills, parameters, references), then each
+    step's literal parameters asked of the robot (reachability); nothing moves. Exit 1 on
+    any refusal, each naming its step, parameter and reason."""
+    problems, checked = check_plan(plan, app.manager.skill_class, app.robot)
+    for problem in problems:
+        print(f"{plan.source}: {problem}", file=sys.stderr)
+    robot = "no robot configured: nothing asked of one" if app.robot is None else \
+        f"{checked} step(s) asked of robot {app.robot.info.name!r}"
+    if problems:
+        print(f"plan {plan.name!r}: {len(problems)} problem(s) in {len(plan.steps)} step(s) ({robot}); "
+              "nothing moved", file=sys.stderr)
+        return 1
+    print(f"plan {plan.name!r} checked: {len(plan.steps)} step(s), {robot}; nothing moved")
+    return 0
 
 
 def _mission(manager: SkillsManager, args: argparse.Namespace) -> int:
@@ -268,6 +288,8 @@ def build_parser(manager: SkillsManager, argv: Sequence[str] = ()) -> argparse.A
     run = commands.add_parser("run", help="run an action plan (YAML) and show its progress")
     run.add_argument("plan", help="the plan file")
     run.add_argument("--config", help="application configuration (default: ./repac.toml if present)")
+    run.add_argument("--check", "--dry-run", action="store_true",
+                     help="check the plan and ask the robot about every pose (reachable?); move nothing")
     run.set_defaults(handler=_run)
 
     mission = commands.add_parser("mission", help="plan and run a mission (stage 3)")

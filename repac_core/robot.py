@@ -75,7 +75,11 @@ class RobotInfo:
 
 @runtime_checkable
 class Robot(Protocol):
-    """A robot (simulated or real) as the skills see it."""
+    """A robot (simulated or real) as the skills see it.
+
+    A robot may also answer reachability before motion (:class:`ReachQuery`,
+    ``reachable(pose) -> str | None``); ask through :func:`reach_problem`.
+    """
 
     info: RobotInfo
 
@@ -110,3 +114,24 @@ class Robot(Protocol):
 
     def capture(self, camera: str) -> CameraFrame:
         """Render or grab one RGB-D frame from the named camera."""
+
+
+@runtime_checkable
+class ReachQuery(Protocol):
+    """What a robot may add to :class:`Robot`: "can you reach this pose?", asked before anything moves.
+
+    Separate from :class:`Robot` so that robots without it still satisfy the interface;
+    ask through :func:`reach_problem`, which treats a robot without it as "unknown,
+    assume yes". Plan checks (``repac run PLAN --check``) and the motion skills'
+    validation use it to name an unreachable pose before the arm moves.
+    """
+
+    def reachable(self, pose: Pose) -> str | None:
+        """None if the TCP can reach ``pose`` (position and tool orientation) from where the
+        arm is now, else the reason (for example "1.20 m from the shoulder, reach 0.95 m").
+        Must not move the robot or change its state."""
+
+
+def reach_problem(robot: Any, pose: Pose) -> str | None:
+    """Why ``robot`` cannot reach ``pose``, or None if it can or cannot tell (no :class:`ReachQuery`)."""
+    return robot.reachable(pose) if isinstance(robot, ReachQuery) else None

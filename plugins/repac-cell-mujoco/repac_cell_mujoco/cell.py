@@ -298,6 +298,11 @@ class MujocoCell:
                 raise RobotError(f"motion did not finish within {timeout} s")
         return motion
 
+    def reachable(self, pose: Pose) -> str | None:
+        """None if the TCP can reach ``pose`` (tool orientation included) within the joint
+        limits, else why (:class:`repac_core.robot.ReachQuery`); nothing moves."""
+        return self.planner.reach_problem(pose, self._q_ref)
+
     def solve_ik(self, pose: Pose, seed: Sequence[float] | None = None) -> tuple[float, ...]:
         """Joint vector for ``pose`` (nearest to ``seed``, default the current setpoint)."""
         seed_q = self._q_ref if seed is None else np.asarray(seed, float)

@@ -238,6 +238,18 @@ class Planner:
         return min(candidates, key=lambda q: float(np.sum((q - seed) ** 2)))
 
     # -- checks ------------------------------------------------------------------
+    def reach_problem(self, pose: Pose, seed: np.ndarray) -> str | None:
+        """Why the TCP cannot reach ``pose`` (IK from ``seed``, then the standard postures), or None.
+
+        The question of :meth:`repac_core.robot.ReachQuery.reachable`: the same IK a
+        motion to ``pose`` uses, on the kinematics' private data (nothing moves).
+        """
+        try:
+            self.solve(pose, seed)
+        except RobotError as e:
+            return str(e)
+        return None
+
     def check_joints(self, target: Sequence[float]) -> np.ndarray:
         try:
             q = np.asarray(target, dtype=float)

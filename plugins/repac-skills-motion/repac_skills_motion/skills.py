@@ -16,10 +16,11 @@ of this move or of the next is refused when that move is planned, naming the ste
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 from repac_core import Param, PrimitiveSkill, RobotError, SkillDescription
-from repac_core.robot import Motion
+from repac_core.robot import Motion, reach_problem
 
 _POSE = Param("pose", "pose", unit="m, quaternion (w, x, y, z)", default=None,
               description="target pose of the TCP in the world frame")
@@ -34,6 +35,21 @@ _ACCELERATION = Param("acceleration", "float", unit="fraction of the limits", de
 
 
 class _Move(PrimitiveSkill):
+    @classmethod
+    def check_parameters(cls, parameters: Mapping[str, Any], robot: Any) -> list[tuple[str, str]]:
+        """Validation time (:mod:`repac_core.plan_check`): is the target ``pose`` reachable?
+
+        Asks the robot (:func:`repac_core.robot.reach_problem`; a robot that cannot tell
+        passes), so that ``repac run PLAN --check`` names an unreachable pose before
+        anything moves. A target given as an ``offset`` or a reference is known at run
+        time only; the straight line of ``move_linear`` is checked when it is planned.
+        """
+        pose = parameters.get("pose")
+        if pose is None:
+            return []
+        reason = reach_problem(robot, tuple(pose))
+        return [] if reason is None else [("pose", reason)]
+
     def _tcp_speed(self) -> float:
         """The ``velocity`` parameter, refused before moving if above the robot's TCP limit."""
         velocity, limit = self.parameters["velocity"], self.robot.info.max_tcp_speed
