@@ -138,41 +138,52 @@ def test_a_state_machine_state_may_be_a_script(manager):
     assert manager.create("mixed").run(n=3) == {"count": 6}
 
 
+def _step_until(skill, done, cycles: int = 10_000) -> None:
+    """Drive ``skill`` ourselves, one cycle at a time, until ``done()``: commands go in
+    between two steps, so nothing races and nothing busy-waits."""
+    for _ in range(cycles):
+        if done():
+            return
+        skill.step()
+    raise AssertionError(f"{skill.name}: not reached in {cycles} cycles (state {skill.state})")
+
+
 def _running(skill, child_name: str):
     Blocker.release.clear()
     skill.start()
-    driver = threading.Thread(target=skill.spin, daemon=True)
-    driver.start()
-    while True:
+    found = []
+
+    def child_executes() -> bool:
         child = skill._child()
         if child is not None and child.name == child_name and child.state is State.EXECUTE:
-            return driver, child
+            found.append(child)
+        return bool(found)
+
+    _step_until(skill, child_executes)
+    return found[0]
 
 
 @pytest.mark.parametrize("name", ["holds_blocker", "scripts_blocker"])
 def test_hold_and_unhold_of_a_composite_reach_the_running_child(manager, name):
     skill = manager.create(name)
-    driver, child = _running(skill, "blocker")
+    child = _running(skill, "blocker")
     skill.hold()
-    while skill.state is not State.HELD:
-        pass
+    _step_until(skill, lambda: skill.state is State.HELD)
     assert child.state is State.HELD
     skill.unhold()
-    while child.state is not State.EXECUTE:
-        pass
+    _step_until(skill, lambda: child.state is State.EXECUTE)
     Blocker.release.set()
-    driver.join(5)
-    assert skill.state is State.COMPLETE
+    _step_until(skill, lambda: skill.state is State.COMPLETE)
 
 
 @pytest.mark.parametrize("name", ["holds_blocker", "scripts_blocker"])
 @pytest.mark.parametrize("command, final", [("stop", State.STOPPED), ("abort", State.ABORTED)])
 def test_stop_and_abort_of_a_composite_reach_the_running_child(manager, name, command, final):
     skill = manager.create(name)
-    driver, child = _running(skill, "blocker")
+    child = _running(skill, "blocker")
     getattr(skill, command)()
-    driver.join(5)
-    assert skill.state is final and child.state is final
+    _step_until(skill, lambda: skill.state is final)
+    assert child.state is final
     Blocker.release.set()
 
 
