@@ -29,7 +29,7 @@ def timed(label: str, count, unit: str, fn) -> None:
     fn()
     wall = time.perf_counter() - start
     count = count() if callable(count) else count
-    print(f"{label:<44s} {count / wall:>10.0f} {unit}/s  ({wall / count * 1e3:.3f} ms each)")
+    print(f"{label:<44s} {count / wall:>10.0f} {unit}/s  ({count} in {wall * 1e3:.0f} ms, {wall / count * 1e3:.3f} ms each)")
 
 
 def main() -> None:
@@ -45,20 +45,20 @@ def main() -> None:
     def count_cycle() -> None:
         cycles[0] += 1
 
-    cell.on_cycle = count_cycle  # counts the control cycles settle() really runs
+    cell.on_cycle = count_cycle  # counts the control cycles really run (settle, the motion)
     timed(f"settle(): Python control cycle ({cell.substeps} steps)", lambda: cycles[0], "cycles",
           lambda: cell.settle(10.0))
-    cell.on_cycle = None
     motion = cell.move_joints(np.radians([40, 20, -10, 30, 60, 20]), 1.0)
-    cycles = [0]
+    cycles[0] = 0
 
     def move() -> None:
         while not motion.step():
-            cycles[0] += 1
+            pass
 
     start = time.perf_counter()
     move()
     wall = time.perf_counter() - start
+    cell.on_cycle = None
     print(f"{'move_joints stepped to the end':<44s} {cycles[0] / wall:>10.0f} cycles/s  "
           f"(sim {cycles[0] * cell.control_period:.2f} s in wall {wall * 1e3:.0f} ms)")
     pose = cell.tcp_pose()
