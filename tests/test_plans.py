@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import threading
-import time
 
 import pytest
 from support import Blocker, Counter, manager_with
@@ -104,33 +103,47 @@ def test_a_failing_step_stops_the_plan_with_a_report(app):
     assert list(task.results) == ["step1"]
 
 
-def _wait_for(predicate, timeout=5.0):
-    deadline = time.monotonic() + timeout
-    while not predicate():
-        assert time.monotonic() < deadline, "condition not reached"
-        time.sleep(0.001)
+class _Steps:
+    """The task's progress events, waited on (no polling): ``started(i)`` blocks until step
+    ``i`` has started; ``then`` runs an action on the task's thread as an event arrives."""
+
+    def __init__(self, then=None) -> None:
+        self.events, self.then = [], then or (lambda progress: None)
+        self._changed = threading.Condition()
+
+    def __call__(self, progress) -> None:
+        self.then(progress)
+        with self._changed:
+            self.events.append(progress)
+            self._changed.notify_all()
+
+    def started(self, index: int, timeout: float = 30.0) -> None:
+        with self._changed:
+            seen = self._changed.wait_for(
+                lambda: any(p.index == index and p.status == "started" for p in self.events), timeout)
+        assert seen, f"step {index + 1} never started"
 
 
 def test_hold_unhold_and_stop_of_the_task_reach_the_running_skill(app):
     Blocker.release.clear()
-    progress = []
-    app.tasks.on_progress = progress.append
+    # once step 2 starts the blocker must block again: cleared on the task's thread, as it starts
+    steps = _Steps(then=lambda p: Blocker.release.clear() if (p.index, p.status) == (1, "started") else None)
+    app.tasks.on_progress = steps
     try:
         task = app.submit(app.parse_plan({"steps": [{"skill": "blocker"}, {"skill": "blocker"}]}))
-        _wait_for(lambda: task.skill is not None and task.skill.state.value == "EXECUTE")
+        steps.started(0)  # from here a hold reaches the skill (before, the plan pauses before it)
         app.controller.hold()
-        _wait_for(lambda: task.status is TaskStatus.HELD)
+        assert task.wait_until(TaskStatus.HELD, timeout=30) is TaskStatus.HELD
         assert task.skill.state.value == "HELD"
         app.controller.unhold()
-        _wait_for(lambda: task.status is TaskStatus.RUNNING and task.skill.state.value == "EXECUTE")
+        assert task.wait_until(TaskStatus.RUNNING, timeout=30) is TaskStatus.RUNNING
         Blocker.release.set()
-        _wait_for(lambda: task.current_step == 1)
-        Blocker.release.clear()
+        steps.started(1)
         app.controller.stop()
-        assert task.wait(5) is TaskStatus.STOPPED
+        assert task.wait(30) is TaskStatus.STOPPED
         assert task.failure.step == "step2" and task.failure.state == "STOPPED"
-        assert [(p.index, p.status) for p in progress] == [(0, "started"), (0, "done"), (1, "started"),
-                                                           (1, "stopped")]
+        assert [(p.index, p.status) for p in steps.events] == [(0, "started"), (0, "done"), (1, "started"),
+                                                               (1, "stopped")]
     finally:
         app.tasks.on_progress = None
         Blocker.release.set()
@@ -140,22 +153,27 @@ def test_tasks_queue_and_report_status(app):
     Blocker.release.clear()
     first = app.submit(app.parse_plan({"name": "first", "steps": [{"skill": "blocker"}]}))
     second = app.submit(app.parse_plan({"name": "second", "steps": [{"skill": "counter"}]}))
-    _wait_for(lambda: first.status is TaskStatus.RUNNING)
+    assert first.wait_until(TaskStatus.RUNNING, timeout=30) is TaskStatus.RUNNING
     assert second.status is TaskStatus.QUEUED
     Blocker.release.set()
-    assert second.wait(5) is TaskStatus.DONE and first.status is TaskStatus.DONE
+    assert second.wait(30) is TaskStatus.DONE and first.status is TaskStatus.DONE
     statuses = {name: status for _, name, status in app.controller.status()}
     assert statuses["first"] is TaskStatus.DONE and statuses["second"] is TaskStatus.DONE
 
 
 def test_abort_from_another_thread_fails_the_task(app):
     Blocker.release.clear()
-    task = app.submit(app.parse_plan({"steps": [{"skill": "blocker"}]}))
-    _wait_for(lambda: task.skill is not None and task.skill.state.value == "EXECUTE")
-    threading.Thread(target=app.controller.abort).start()
-    assert task.wait(5) is TaskStatus.FAILED
-    assert task.failure.state == "ABORTED" and "task aborted" in task.failure.error
-    Blocker.release.set()
+    steps = _Steps()
+    app.tasks.on_progress = steps
+    try:
+        task = app.submit(app.parse_plan({"steps": [{"skill": "blocker"}]}))
+        steps.started(0)
+        threading.Thread(target=app.controller.abort).start()
+        assert task.wait(30) is TaskStatus.FAILED
+        assert task.failure.state == "ABORTED" and "task aborted" in task.failure.error
+    finally:
+        app.tasks.on_progress = None
+        Blocker.release.set()
 
 
 def test_plans_may_carry_metadata_for_tools(app):
