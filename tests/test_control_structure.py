@@ -209,7 +209,14 @@ WEIGHTS = {Command.START: 3, Command.RESET: 3, Command.CLEAR: 3, Command.UNHOLD:
 def test_threads_hammering_one_skill_never_break_the_table_or_deadlock():
     skill = Slow()
     events = []
-    skill.subscribe(events.append)
+    changed = threading.Condition()
+
+    def record(event) -> None:
+        with changed:
+            events.append(event)
+            changed.notify_all()
+
+    skill.subscribe(record)
     stop_hammering = threading.Event()
     refused = []
 
@@ -234,10 +241,10 @@ def test_threads_hammering_one_skill_never_break_the_table_or_deadlock():
     threads.append(threading.Thread(target=drive))
     for thread in threads:
         thread.start()
-    deadline = time.monotonic() + 20.0  # hammer until every state was seen (about 1 s here)
-    while time.monotonic() < deadline and {e.to_state for e in list(events)} != set(State):
-        time.sleep(0.1)
-    time.sleep(0.2)
+    with changed:  # hammer until every state was seen (about 1 s here), then 200 events more
+        changed.wait_for(lambda: {e.to_state for e in events} == set(State), timeout=60.0)
+        enough = len(events) + 200
+        changed.wait_for(lambda: len(events) >= enough, timeout=60.0)
     stop_hammering.set()
     for thread in threads:
         thread.join(10)
