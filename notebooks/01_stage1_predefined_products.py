@@ -157,7 +157,7 @@ dash.cell_view.update()
 
 # %% tags=["interactive"]
 cell.reset(); dash.cell_view.update()
-dash.cell_view.pace = 1.0                      # real time, to watch it (about 10 s for the tower)
+dash.cell_view.pace = 0.5                      # half real time, to watch it (about 20 s for the tower)
 dash.tasks.select("plan: tower")
 task = dash.tasks.run()
 print(f"task {task.id} {task.status}: the kernel is free -- use the buttons above")

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import os
 import secrets
-import shutil
 import socket
 import subprocess
 import sys
@@ -79,23 +78,10 @@ def jupyterlab(root: Path, tmp_path: Path):
         log.close()
 
 
-#: The interactive tower of notebook 1 runs at real time for a user (about 10 s); the test serves a
-#: copy that runs it at a fifth of that (about 50 s), so that a busy page and kernel still find it
-#: moving when the Hold click lands (what is tested is the click -> kernel -> robot path, not speed).
-INTERACTIVE_PACE = ("dash.cell_view.pace = 1.0", "dash.cell_view.pace = 0.2")
-
-
 @pytest.fixture
 def lab(tmp_path):
-    served = tmp_path / "notebooks"
-    # without the paired percent scripts: jupytext would refuse the patched notebook as newer than its pair
-    shutil.copytree(NOTEBOOKS, served, ignore=shutil.ignore_patterns(".ipynb_checkpoints", "*.py"))
-    stage1 = served / "01_stage1_predefined_products.ipynb"
-    text = stage1.read_text(encoding="utf-8")
-    assert INTERACTIVE_PACE[0] in text, "notebook 1's interactive cell no longer sets the pace this test slows"
-    stage1.write_text(text.replace(*INTERACTIVE_PACE), encoding="utf-8")
-    with jupyterlab(served, tmp_path) as running:
-        yield running
+    with jupyterlab(NOTEBOOKS, tmp_path) as served:
+        yield served
 
 
 def _canvas_variance(png: bytes) -> float:
@@ -124,7 +110,7 @@ def test_stage1_in_jupyterlab(lab) -> None:
             page.click("text=Run", timeout=10_000)                   # the menu
             page.click("text=Run All Cells", timeout=10_000)
             # the three products (pace 0), then the last cell starts the tower again, at real time
-            page.wait_for_selector("text=the kernel is free -- use the buttons above", timeout=240_000)
+            _printed(page, "the kernel is free -- use the buttons above", 240_000)  # the output, not the source
             hold = page.locator(".repac-hold button, button.repac-hold").first
             status = page.locator(".repac-task-status").first
             try:
