@@ -7,39 +7,70 @@ add their demo to ``repac demo`` through ``repac_register_demos`` (:mod:`repac_c
 from __future__ import annotations
 
 import argparse
+import json
+import logging
 import os
 import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from .app import Application
 from .board_cli import add_board_commands
-from .config import load_config
 from .demos import add_demo_command, chosen_app, collect_demos
 from .errors import RepacError
-from .interrupts import Interrupted, StopOnSignals
-from .manager import SkillsManager
-from .plan import load_plan
 from .plan_cli import add_plan_command
 from .plugins import call_each
-from .reuse import SkillSet, format_reuse, reuse_report
-from .showing import format_description
-from .task import Progress, TaskStatus
+
+if TYPE_CHECKING:  # building the parser imports no handler's modules: each imports its own when called
+    from .manager import SkillsManager
+    from .task import Progress
+
+#: The exit statuses of every ``repac`` command (``repac --help`` shows them).
+EXIT_OK = 0
+EXIT_FAILED = 1  # a task failed, a goal was not reached, a check found problems, nothing matched
+EXIT_USAGE = 2  # a usage error (argparse) or bad input: a file, key, skill or package named in the message
+EXIT_PLANNING_FAILED = 3  # no plan exists, the planner timed out or crashed
+EXIT_SIGINT, EXIT_SIGTERM = 130, 143  # stopped by Ctrl-C / SIGTERM (128 + the signal's number)
+
+EXIT_CODES = f"""exit status:
+  {EXIT_OK}    ok
+  {EXIT_FAILED}    a task failed (or a goal was not reached, a check found problems, nothing matched)
+  {EXIT_USAGE}    usage error or bad input (the message names the file, key, skill or package)
+  {EXIT_PLANNING_FAILED}    planning failed (no plan, planner timeout or crash)
+  {EXIT_SIGINT}  stopped by Ctrl-C (SIGINT)
+  {EXIT_SIGTERM}  stopped by SIGTERM
+
+environment: REPAC_CONFIG names the default configuration file (else ./repac.toml if present)"""
+
+
+def _dump(data: Any) -> None:
+    """``--json``: one JSON document on stdout, for scripts."""
+    print(json.dumps(data, indent=2, sort_keys=False))
 
 
 def _skills_list(manager: SkillsManager, args: argparse.Namespace) -> int:
-    print(manager.report.format())
+    from dataclasses import asdict
+
     failures = manager.report.failures
+    if args.json:
+        _dump([asdict(row) for row in manager.report.rows])
+        return 1 if args.strict and failures else 0
+    print(manager.report.format())
     if failures:
         print(f"\n{len(failures)} item(s) failed to load", file=sys.stderr)
     return 1 if args.strict and failures else 0
 
 
 def _skills_show(manager: SkillsManager, args: argparse.Namespace) -> int:
+    from .showing import format_description
+
     entry = manager.skills.get(args.name)
     description = manager.describe(args.name)
+    if args.json:
+        origin = {"distribution": entry.plugin.distribution, "version": entry.plugin.version} if entry else None
+        _dump({**description.to_dict(), "from": origin})
+        return 0
     print(format_description(description))
     if entry is not None:
         print(f"\nFrom: {entry.plugin.distribution} {entry.plugin.version}".rstrip())
@@ -47,6 +78,9 @@ def _skills_show(manager: SkillsManager, args: argparse.Namespace) -> int:
 
 
 def _skills_reuse(manager: SkillsManager, args: argparse.Namespace) -> int:
+    from .plan import load_plan
+    from .reuse import format_reuse, reuse_report
+
     stages = []
     for spec in args.stages:
         name, sep, paths = spec.partition("=")
@@ -61,9 +95,10 @@ def _skills_reuse(manager: SkillsManager, args: argparse.Namespace) -> int:
     return 0
 
 
-def _domain_actions(path: Path) -> SkillSet:
+def _domain_actions(path: Path) -> Any:
     """A PDDL domain as the skills its actions name (the planner's plans are made of them)."""
     from .pddl import Domain
+    from .reuse import SkillSet
 
     return SkillSet(str(path), tuple(sorted(Domain.read(path).actions)))
 
@@ -86,11 +121,21 @@ class _StepPrinter:
 
 def _run(manager: SkillsManager, args: argparse.Namespace) -> int:
     """``repac run``: Ctrl-C or SIGTERM stops the plan (a second Ctrl-C aborts it), exit 130 / 143."""
-    with StopOnSignals("repac run") as guard:
+    with _signals("repac run") as guard:
         return guard.exit_code(_run_plan(manager, args))
 
 
+def _signals(name: str) -> Any:
+    from .interrupts import StopOnSignals
+
+    return StopOnSignals(name)
+
+
 def _run_plan(manager: SkillsManager, args: argparse.Namespace) -> int:
+    from .app import Application
+    from .config import load_config
+    from .task import TaskStatus
+
     config = load_config(args.config) if args.config else None
     app = Application.from_file(None, manager=manager) if config is None else Application(config, manager=manager)
     try:
@@ -113,11 +158,12 @@ def _mission(manager: SkillsManager, args: argparse.Namespace) -> int:
     not reached, 2 bad input (raised: the configuration, mission, domain, symbol map or action
     table), 3 planning failed (no plan exists, the planner timed out or crashed), 130 / 143 stopped
     by SIGINT / SIGTERM."""
-    with StopOnSignals("repac mission") as guard:
+    with _signals("repac mission") as guard:
         return guard.exit_code(_run_mission(manager, args))
 
 
 def _run_mission(manager: SkillsManager, args: argparse.Namespace) -> int:
+    from .app import Application
     from .backend import PlannerCrash, PlanningFailure  # stage 3 only
 
     app = Application.from_file(args.config, manager=manager)
@@ -126,6 +172,11 @@ def _run_mission(manager: SkillsManager, args: argparse.Namespace) -> int:
         mission = planner.load_mission(args.mission)
         if args.plan_only:
             result = planner.plan(mission, args.backend)
+            if args.json:
+                _dump({"problem_file": str(result.problem_file), "problem": result.problem,
+                       "backend": result.backend, "seconds": result.seconds,
+                       "steps": [{"skill": step.skill, "parameters": step.parameters} for step in result.plan.steps]})
+                return 0
             print(f"; PDDL problem written to {result.problem_file}\n{result.problem}")
             print(f"plan by {result.backend} in {result.seconds:.2f} s ({len(result.plan.steps)} step(s)):")
             for index, step in enumerate(result.plan.steps, 1):
@@ -148,8 +199,10 @@ def _run_mission(manager: SkillsManager, args: argparse.Namespace) -> int:
 def _subtypes(args: argparse.Namespace) -> dict[str, str]:
     """The type hierarchy: the blackboard's ``subtypes`` of ``--config`` (default: ./repac.toml if
     present), then each ``--subtype``."""
+    from .config import load_config
+
     subtypes: dict[str, str] = {}
-    config = args.config or ("repac.toml" if Path("repac.toml").is_file() else None)
+    config = args.config
     if config:
         found = load_config(config).components.get("blackboard", {}).get("subtypes", {})
         if not isinstance(found, dict):
@@ -172,10 +225,6 @@ def _narrowing(pairs: list[str]) -> dict[str, dict[str, str]]:
             raise RepacError(f"--narrow: expected SKILL.OBJECT=TYPE, got {pair!r}")
         narrow.setdefault(skill, {})[name] = type_name
     return narrow
-
-
-#: ``repac mission``'s status when planning failed (0 ok, 1 task failed, 2 bad input).
-EXIT_PLANNING_FAILED = 3
 
 
 def _domain_generate(manager: SkillsManager, args: argparse.Namespace) -> int:
@@ -224,7 +273,7 @@ def _add_domain_commands(commands: Any) -> None:
     domain_commands = domain.add_subparsers(dest="domain_command", required=True)
     hierarchy = argparse.ArgumentParser(add_help=False)
     hierarchy.add_argument("--config", help="an application configuration: its blackboard subtypes are the "
-                                            "type hierarchy (default: ./repac.toml if present)")
+                                            "type hierarchy (default: $REPAC_CONFIG, else ./repac.toml if present)")
     hierarchy.add_argument("--subtype", action="append", default=[], metavar="CHILD=PARENT",
                            help="one more child type -> parent type (repeatable)")
     generate = domain_commands.add_parser("generate", parents=[hierarchy],
@@ -255,23 +304,29 @@ def _add_market_commands(commands: Any) -> None:
     add_commands(commands)
 
 
-Handler = Callable[[SkillsManager, argparse.Namespace], int]
+Handler = Callable[["SkillsManager", argparse.Namespace], int]
 
 
 def build_parser(manager: SkillsManager, argv: Sequence[str] = ()) -> argparse.ArgumentParser:
     """The ``repac`` parser; ``argv`` (the command line) tells ``repac demo`` which application's
     options to add."""
-    parser = argparse.ArgumentParser(prog="repac", description="Skills-based robot applications.")
+    parser = argparse.ArgumentParser(prog="repac", description="Skills-based robot applications.",
+                                     epilog=EXIT_CODES, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--version", action="version", version=f"repac {_version()}")
+    parser.add_argument("-v", "--verbose", action="count", default=0,
+                        help="log more: -v the library's progress (INFO), -vv everything (DEBUG)")
+    parser.add_argument("-q", "--quiet", action="store_true", help="log errors only")
     commands = parser.add_subparsers(dest="command", required=True)
 
     skills = commands.add_parser("skills", help="list or show the installed skills")
     skills_commands = skills.add_subparsers(dest="skills_command", required=True)
     listing = skills_commands.add_parser("list", help="what every plugin registered, and what failed")
     listing.add_argument("--strict", action="store_true", help="exit 1 if anything failed to load")
+    listing.add_argument("--json", action="store_true", help="one JSON array of the report's rows")
     listing.set_defaults(handler=_skills_list)
     show = skills_commands.add_parser("show", help="one skill's description (Tables 1 and 2 layout)")
     show.add_argument("name")
+    show.add_argument("--json", action="store_true", help="the description as JSON (with where it comes from)")
     show.set_defaults(handler=_skills_show)
 
     reuse = skills_commands.add_parser("reuse", help="which skills each stage (or application) reuses from "
@@ -283,14 +338,15 @@ def build_parser(manager: SkillsManager, argv: Sequence[str] = ()) -> argparse.A
 
     run = commands.add_parser("run", help="run an action plan (YAML) and show its progress")
     run.add_argument("plan", help="the plan file")
-    run.add_argument("--config", help="application configuration (default: ./repac.toml if present)")
+    run.add_argument("--config", help="application configuration (default: $REPAC_CONFIG, else ./repac.toml if present)")
     run.set_defaults(handler=_run)
 
     mission = commands.add_parser("mission", help="plan and run a mission (stage 3)")
     mission.add_argument("mission", help="the mission file (YAML)")
-    mission.add_argument("--config", help="application configuration (default: ./repac.toml)")
+    mission.add_argument("--config", help="application configuration (default: $REPAC_CONFIG, else ./repac.toml)")
     mission.add_argument("--plan-only", action="store_true", help="print the PDDL problem and the plan; move nothing")
     mission.add_argument("--backend", help="planner backend (default: the configured one)")
+    mission.add_argument("--json", action="store_true", help="with --plan-only: the problem and the plan as JSON")
     mission.set_defaults(handler=_mission)
 
     _add_domain_commands(commands)
@@ -343,21 +399,71 @@ def main(argv: Sequence[str] | None = None, manager: SkillsManager | None = None
 
 
 def _main(argv: Sequence[str] | None, words: tuple[str, ...], manager: SkillsManager | None) -> int:
+    _configure_logging(words)
     if manager is None:
+        from .manager import SkillsManager
+
         manager = SkillsManager(installed=words[:2] not in _NO_PLUGINS)
         manager.load()
     parser = build_parser(manager, words)
     args = parser.parse_args(argv)
+    from .interrupts import Interrupted
+
     try:
+        _default_config(args)
         return args.handler(manager, args)
     except Interrupted as error:  # a signal stopped the run before a task could start
         print(f"repac: {error}", file=sys.stderr)
         return error.exit_code
     except RepacError as error:
         print(f"repac: error: {error}", file=sys.stderr)
-        return 2
+        return EXIT_USAGE
     except KeyboardInterrupt:
-        return 130
+        return EXIT_SIGINT
+
+
+#: The core's commands whose ``--config`` defaults to ``$REPAC_CONFIG`` (else ./repac.toml if present).
+_CONFIGURED = {"run", "mission", "domain", "market"}
+
+
+def _default_config(args: argparse.Namespace) -> None:
+    if args.command in _CONFIGURED and getattr(args, "config", "") is None:
+        from .config import default_config_file
+
+        found = default_config_file()
+        args.config = None if found is None else str(found)
+
+
+def _configure_logging(words: Sequence[str]) -> None:
+    """``-v`` / ``-q`` (before the command) set the level of the library's log; read before the
+    plugins load, so that what loading logs is shown too."""
+    level = logging.WARNING
+    for word in words:
+        if not word.startswith("-"):
+            break  # the command: later options are its own
+        if word in ("-q", "--quiet"):
+            level = logging.ERROR
+        elif word == "--verbose" or (len(word) > 1 and set(word[1:]) == {"v"}):
+            steps = 1 if word == "--verbose" else len(word) - 1
+            level = max(logging.DEBUG, level - 10 * steps)
+    root = logging.getLogger()
+    root.setLevel(level)
+    if not any(isinstance(h, _StderrHandler) for h in root.handlers):
+        handler = _StderrHandler()
+        handler.setFormatter(logging.Formatter("repac: %(levelname)s: %(name)s: %(message)s"))
+        root.addHandler(handler)
+
+
+class _StderrHandler(logging.StreamHandler):  # type: ignore[type-arg]
+    """Writes to the ``sys.stderr`` of the moment (``main()`` may run many times in one process)."""
+
+    @property  # type: ignore[override]
+    def stream(self) -> Any:
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, _: Any) -> None:
+        pass
 
 
 if __name__ == "__main__":

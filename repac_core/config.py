@@ -15,18 +15,27 @@
     [watchdog]                # time limits of acting states, in seconds (repac_core.limits)
     stopping = 5.0
 
+The files a configuration names (the domain, the symbol map, the refresh plan) are
+relative to the configuration file's folder, so that ``--config`` works from any working
+directory; the state it writes (``components.blackboard.path``, ``components.planner.workdir``)
+is relative to the working directory. ``$REPAC_CONFIG`` names the configuration file the
+commands use when no ``--config`` is given (else ``./repac.toml`` if present).
+
 Each stage is switched on here, never by editing skills: a stage-1 application
 has no components, so no blackboard, knowledge-base or planner code is loaded.
 """
 
 from __future__ import annotations
 
+import os
 import tomllib
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from .errors import ConfigError
+from .files import toml_problem
 from .limits import WatchdogConfig, parse_watchdog
 
 #: The components each expansion stage adds to the one before.
@@ -36,6 +45,8 @@ STAGE_COMPONENTS: dict[int, frozenset[str]] = {
     3: frozenset({"blackboard", "knowledge_base", "planner"}),
 }
 DEFAULT_FILE = "repac.toml"
+#: The environment variable naming the default configuration file.
+CONFIG_ENV = "REPAC_CONFIG"
 
 
 @dataclass(frozen=True)
@@ -52,6 +63,8 @@ class Key:
     type: str
     default: Any
     meaning: str
+    #: a file the application reads: relative to the configuration file's folder
+    relative: bool = False
 
 
 #: Every key of ``repac.toml`` that repac itself reads (a robot's own keys are its plugin's).
@@ -67,15 +80,15 @@ KEYS: tuple[Key, ...] = (
         "the names on the board"),
     Key("components.blackboard.subtypes", "table", {}, "object type -> parent type, so that a skill's "
         "`location` object accepts a `storage_slot`"),
-    Key("components.knowledge_base.domain", "str", None, "the PDDL domain file (parsed with tarski)"),
+    Key("components.knowledge_base.domain", "str", None, "the PDDL domain file (parsed with tarski)", True),
     Key("components.knowledge_base.symbols", "str", None, "the symbol map (YAML): blackboard "
-        "objects -> PDDL objects and atoms"),
+        "objects -> PDDL objects and atoms", True),
     Key("components.planner.backend", "str", "fast_downward", "the planner backend (a registered planner)"),
     Key("components.planner.timeout", "float", 60.0, "seconds the backend may search"),
     Key("components.planner.workdir", "str", None, "where the PDDL problem files are written "
         "(default: a temporary folder)"),
     Key("components.planner.refresh", "str", None, "a plan run to look at the world again before "
-        "replanning"),
+        "replanning", True),
     Key("components.planner.attempts", "int", 3, "how often a mission is planned before it is given up"),
 )
 
@@ -97,16 +110,52 @@ class AppConfig:
     watchdog: WatchdogConfig = field(default_factory=WatchdogConfig)
 
 
+def default_config_file() -> Path | None:
+    """The configuration the commands use without ``--config``: ``$REPAC_CONFIG``, else
+    ``./repac.toml`` if it exists, else none (the defaults)."""
+    named = os.environ.get(CONFIG_ENV)
+    if named:
+        if not Path(named).is_file():
+            raise ConfigError(named, "", f"no such file (named by ${CONFIG_ENV})")
+        return Path(named)
+    return Path(DEFAULT_FILE) if Path(DEFAULT_FILE).is_file() else None
+
+
 def load_config(path: str | Path) -> AppConfig:
-    """Read and check a configuration file; errors name the file and the key."""
+    """Read and check a configuration file; errors name the file and the key (or the line).
+
+    The files it names are resolved against the file's folder (:attr:`Key.relative`)."""
     path = Path(path)
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except OSError as error:
-        raise ConfigError(str(path), "-", f"cannot read: {error.strerror or error}") from error
+        raise ConfigError(str(path), "", f"cannot read: {error.strerror or error}") from error
     except tomllib.TOMLDecodeError as error:
-        raise ConfigError(str(path), "-", f"not valid TOML: {error}") from error
-    return parse_config(data, str(path))
+        raise ConfigError(str(path), *toml_problem(error)) from error
+    return parse_config(resolve_paths(data, path.parent), str(path))
+
+
+def resolve_paths(data: dict[str, Any], folder: Path) -> dict[str, Any]:
+    """``data`` with its relative file keys (:attr:`Key.relative`) made relative to ``folder``."""
+    for key in KEYS:
+        if not key.relative:
+            continue
+        *tables, name = key.path.split(".")
+        section: Any = data
+        for table in tables:
+            section = section.get(table) if isinstance(section, dict) else None
+        if isinstance(section, dict) and isinstance(section.get(name), str):
+            section[name] = str(folder / section[name])  # an absolute path stays as it is
+    return data
+
+
+def unknown_key(given: Iterable[str], known: Iterable[str]) -> str | None:
+    """What is wrong with the first key of ``given`` not in ``known`` (naming the known ones), or None."""
+    known = list(known)
+    for key in given:
+        if key not in known:
+            return f"unknown key {key!r} (keys: {', '.join(known) or 'none'})"
+    return None
 
 
 def parse_config(data: dict[str, Any], source: str = "<config>") -> AppConfig:

@@ -8,6 +8,7 @@ still loads.
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from types import ModuleType
@@ -17,11 +18,14 @@ import pluggy
 
 from . import builtin
 from .composite import CompositeSkill, Flow
+from .config import unknown_key
 from .context import SkillContext
 from .description import SkillDescription
 from .errors import DescriptionError, PluginError, RepacError, UnknownSkillError
 from .plugins import BUILTIN, PluginInfo, call_each, load_plugins, make_plugin_manager
 from .skill import PrimitiveSkill, Skill
+
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -116,6 +120,9 @@ class SkillsManager:
         self._collect("repac_register_planners", "planner", self._named(self.planners, "planner"))
         self._collect("repac_register_services", "service", self._named(self.services, "service"))
         self._check_composites()
+        for row in self.report.failures:  # `repac -v ...` shows them; `repac skills list` always does
+            log.info("%s %s (%s %s) failed to load: %s", row.kind, row.name, row.distribution, row.version, row.reason)
+        log.debug("loaded %d plugin(s), %d skill(s)", len(plugins), len(self.skills))
         return self.report
 
     def _row(self, kind: str, name: str, plugin: PluginInfo, reason: str = "") -> None:
@@ -238,6 +245,10 @@ class SkillsManager:
         entry = self.robots.get(name)
         if entry is None:
             raise RepacError(f"unknown robot {name!r} (registered: {', '.join(self.robots) or 'none'})")
+        known = getattr(entry.value, "keys", None)  # the factory's declared [robot] keys, if it declares them
+        problem = None if known is None else unknown_key(config or {}, ["name", *known])
+        if problem:
+            raise RepacError(f"robot {name!r}: {problem}")
         return entry.value(dict(config or {}))
 
     def make_service(self, name: str, config: dict[str, Any] | None = None,

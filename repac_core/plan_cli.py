@@ -24,11 +24,13 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .errors import NoPlanError, PlannerTimeout, PlanningError, RepacError
-from .pddl_model import DomainModel, ProblemModel, read_task
-from .validate import Verdict, parse_plan, validate, validate_files
+
+if TYPE_CHECKING:  # the parser is built on every `repac` command: the PDDL reader loads when planning
+    from .pddl_model import DomainModel, ProblemModel
+    from .validate import Verdict
 
 BAD_INPUT, FAILED = 2, 3
 
@@ -48,6 +50,8 @@ def add_plan_command(commands: Any) -> None:
 
 
 def run_plan_command(manager: Any, args: argparse.Namespace) -> int:
+    from .validate import validate_files
+
     try:
         if args.validate:
             return _report(validate_files(args.validate, args.domain, args.problem))
@@ -66,6 +70,9 @@ def _report(verdict: Verdict) -> int:
 
 
 def _plan(manager: Any, args: argparse.Namespace) -> int:
+    from .pddl_model import read_task
+    from .validate import parse_plan, validate
+
     if not args.timeout > 0:
         raise PlanningError(f"--timeout must be a positive number of seconds, not {args.timeout:g}")
     domain, problem = read_task(args.domain, args.problem)

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from importlib.metadata import version
+from pathlib import Path
 
 
 def _repac(*args: str, **kwargs) -> subprocess.CompletedProcess:
@@ -31,3 +33,86 @@ def test_a_closed_pipe_is_no_traceback():
         stderr = reader.stderr.read().decode()
         assert reader.wait(timeout=120) == 0
     assert "Traceback" not in stderr and "BrokenPipeError" not in stderr
+
+
+# -- exit codes, --json, -v/-q ----------------------------------------------------------------
+def test_the_help_lists_the_exit_codes_and_the_options_every_command_takes():
+    done = _repac("--help")
+    assert done.returncode == 0, done.stderr
+    for line in ("exit status:", "  0    ok", "  1    a task failed", "  2    usage error or bad input",
+                 "  3    planning failed", "  130  stopped by Ctrl-C", "  143  stopped by SIGTERM", "REPAC_CONFIG"):
+        assert line in done.stdout
+    assert "--verbose" in done.stdout and "--quiet" in done.stdout
+
+
+def test_a_usage_error_and_bad_input_exit_2():
+    assert _repac("skills", "lsit").returncode == 2
+    done = _repac("skills", "show", "no_such_skill")
+    assert done.returncode == 2 and "no_such_skill" in done.stderr and "Traceback" not in done.stderr
+
+
+def test_skills_list_and_show_as_json():
+    done = _repac("skills", "list", "--json")
+    assert done.returncode == 0, done.stderr
+    rows = json.loads(done.stdout)
+    assert {"kind": "flow style", "name": "state_machine", "distribution": "repac", "status": "loaded"}.items() <= next(
+        r for r in rows if r["name"] == "state_machine").items()
+    assert {"kind", "name", "distribution", "version", "status", "reason"} == set(rows[0])
+    shown = json.loads(_repac("skills", "show", "move_joints", "--json").stdout)
+    assert shown["name"] == "move_joints" and shown["from"]["distribution"] == "repac-skills-motion"
+    assert {p["name"] for p in shown["parameters"]} >= {"joints"}
+
+
+def _catalogue(folder: Path) -> Path:
+    """A marketplace folder whose catalogue offers the installed motion skills (browsing reads only it)."""
+    from repac_core import SkillsManager
+    from repac_core.market.catalogue import Catalogue, Release
+
+    manager = SkillsManager()
+    manager.load()
+    skills = tuple(manager.describe(n) for n in ("move_joints", "move_linear"))
+    release = Release("repac-skills-motion", "0.1.0", "joint and Cartesian motion", "repac_skills_motion-0.1.0-py3-"
+                      "none-any.whl", "0" * 64, 1, requires_core=">=0.1", skills=skills)
+    (folder / "catalogue.json").write_bytes(Catalogue([release]).to_json())
+    return folder
+
+
+def test_market_search_and_show_as_json(tmp_path):
+    index = str(_catalogue(tmp_path))
+    done = _repac("market", "search", "joint", "--json", "--index", index)
+    assert done.returncode == 0, done.stderr
+    hits = json.loads(done.stdout)
+    assert {"skill": "move_joints", "package": "repac-skills-motion", "version": "0.1.0", "core": "ok"}.items() \
+        <= hits[0].items()
+    none = _repac("market", "search", "teleport", "--json", "--index", index)
+    assert none.returncode == 1 and json.loads(none.stdout) == []
+    skill = json.loads(_repac("market", "show", "move_linear", "--json", "--index", index).stdout)
+    assert skill["skill"]["name"] == "move_linear" and skill["package"]["name"] == "repac-skills-motion"
+    assert skill["core"] == "ok" and skill["installed"].startswith("yes (repac-skills-motion ")
+    package = json.loads(_repac("market", "show", "repac-skills-motion", "--json", "--index", index).stdout)
+    assert package["skill"] is None and [v["version"] for v in package["versions"]] == ["0.1.0"]
+    missing = _repac("market", "show", "fly", "--json", "--index", index)
+    assert missing.returncode == 2 and "'fly' is neither a skill nor a package" in missing.stderr
+
+
+def test_the_parser_spells_the_index_defaults_as_the_index_does():
+    from repac_core.market import cli, index
+
+    assert (cli.DEFAULT_INDEX, cli.INDEX_ENV) == (index.DEFAULT_INDEX, index.INDEX_ENV)
+
+
+def test_verbose_shows_the_librarys_log_and_quiet_hides_warnings(tmp_path):
+    index = str(_catalogue(tmp_path))
+    script = ("import logging, sys\nfrom repac_core.cli import main\n"
+              "code = main(sys.argv[1:])\nlogging.getLogger('repac_core.x').warning('a warning')\n"
+              "logging.getLogger('repac_core.x').info('some info')\nsys.exit(code)\n")
+
+    def run(*words: str) -> str:
+        done = subprocess.run([sys.executable, "-c", script, *words, "market", "search", "joint", "--index", index],
+                              capture_output=True, text=True, timeout=120)
+        assert done.returncode == 0, done.stderr
+        return done.stderr
+
+    assert run() == "repac: WARNING: repac_core.x: a warning\n"
+    assert "repac: INFO: repac_core.x: some info" in run("-v")
+    assert run("-q") == ""

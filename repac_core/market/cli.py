@@ -2,26 +2,29 @@
 
 ``add_commands(commands)`` is called by :func:`repac_core.cli.build_parser` with its
 subparsers object. Browsing (``search``, ``show``, ``list``) reads only the catalogue.
+Building the parser imports only argparse: each handler imports the catalogue, the index
+and ``packaging`` when it runs (``repac --help`` stays fast).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from packaging.requirements import Requirement
-from packaging.utils import canonicalize_name
-
-from ..manager import SkillsManager
-from ..plugins import core_version
-from ..showing import format_description
-from .catalogue import Catalogue, Release
-from .errors import MarketError
-from .index import DEFAULT_INDEX, INDEX_ENV, Index
 from .text import printable
 
-Handler = Callable[[SkillsManager, argparse.Namespace], int]
+if TYPE_CHECKING:
+    from ..manager import SkillsManager
+    from .catalogue import Catalogue, Release
+    from .index import Index
+
+#: ``index.DEFAULT_INDEX`` and ``index.INDEX_ENV``, spelt out so that the parser does not import
+#: the index's HTTP client (a test checks that they agree).
+DEFAULT_INDEX, INDEX_ENV = "skill-repo", "REPAC_INDEX"
+
+Handler = Callable[["SkillsManager", argparse.Namespace], int]
 
 
 def _print(text: str) -> None:
@@ -30,7 +33,20 @@ def _print(text: str) -> None:
 
 
 def _index(args: argparse.Namespace) -> Index:
+    from .index import Index
+
     return Index(args.index, args.timeout)
+
+
+def _catalogue(args: argparse.Namespace) -> Catalogue:
+    from .catalogue import Catalogue
+
+    return Catalogue.load(_index(args))
+
+
+def _dump(data: Any) -> None:
+    """``--json``: one JSON document (catalogue text stays as published: JSON escapes control characters)."""
+    print(json.dumps(data, indent=2))
 
 
 def _index_options(parser: argparse.ArgumentParser) -> None:
@@ -58,6 +74,7 @@ def _installed_note(release: Release) -> str:
 
 # -- handlers -------------------------------------------------------------------------------
 def _publish(manager: SkillsManager, args: argparse.Namespace) -> int:
+    from .index import Index
     from .publish import publish
 
     index = Index(args.index)
@@ -75,8 +92,13 @@ def _table(rows: list[tuple[str, ...]]) -> str:
 
 
 def _search(manager: SkillsManager, args: argparse.Namespace) -> int:
-    catalogue = Catalogue.load(_index(args))
+    catalogue = _catalogue(args)
     hits = catalogue.search(args.text)
+    if args.json:
+        _dump([{"skill": skill.name if skill else None, "package": release.name, "version": release.version,
+                "core": _compat(release), "description": skill.description if skill else release.summary}
+               for release, skill in hits])
+        return 0 if hits else 1
     if not hits:
         _print(f"no skill or package matches {args.text!r} in {catalogue.source}")
         return 1
@@ -88,7 +110,7 @@ def _search(manager: SkillsManager, args: argparse.Namespace) -> int:
 
 
 def _list(manager: SkillsManager, args: argparse.Namespace) -> int:
-    catalogue = Catalogue.load(_index(args))
+    catalogue = _catalogue(args)
     rows = [("PACKAGE", "VERSIONS", "CORE", "SKILLS")]
     rows += [(r.name, ", ".join(x.version for x in catalogue.releases(r.name)), _compat(r),
               ", ".join(s.name for s in r.skills) or "-") for r in catalogue.latest()]
@@ -97,6 +119,11 @@ def _list(manager: SkillsManager, args: argparse.Namespace) -> int:
 
 
 def _release_lines(catalogue: Catalogue, release: Release) -> list[str]:
+    from packaging.requirements import Requirement
+    from packaging.utils import canonicalize_name
+
+    from ..plugins import core_version
+
     versions = "; ".join(f"{r.version} ({_compat(r)})" for r in reversed(catalogue.releases(release.name)))
     lines = [f"Package: {release.name} {release.version}: {release.summary}",
              f"Versions: {versions}",
@@ -113,8 +140,32 @@ def _release_lines(catalogue: Catalogue, release: Release) -> list[str]:
     return lines
 
 
+def _show_json(catalogue: Catalogue, name: str) -> dict[str, Any]:
+    """``market show --json``: the release (a package's latest, or the latest offering the skill)."""
+    from ..plugins import core_version
+
+    releases = catalogue.releases(name)
+    offering = releases or catalogue.skill_releases(name)
+    if not offering:
+        return {}
+    release = offering[-1]
+    skill = None if releases else next(s for s in release.skills if s.name == name)
+    return {"skill": skill.to_dict() if skill else None, "package": release.to_dict(),
+            "versions": [{"version": r.version, "core": _compat(r)} for r in catalogue.releases(release.name)],
+            "core": _compat(release), "installed_core": core_version(), "installed": _installed_note(release)}
+
+
 def _show(manager: SkillsManager, args: argparse.Namespace) -> int:
-    catalogue = Catalogue.load(_index(args))
+    from ..showing import format_description
+    from .errors import MarketError
+
+    catalogue = _catalogue(args)
+    if args.json:
+        found = _show_json(catalogue, args.name)
+        if not found:
+            raise MarketError(f"{args.name!r} is neither a skill nor a package in the marketplace {catalogue.source}")
+        _dump(found)
+        return 0
     releases = catalogue.releases(args.name)
     if releases:
         release = releases[-1]
@@ -152,6 +203,7 @@ def _install(manager: SkillsManager, args: argparse.Namespace) -> int:
 
 
 def _serve(manager: SkillsManager, args: argparse.Namespace) -> int:
+    from .index import Index
     from .serve import HOST, make_server, url_of
 
     index = Index(args.index)
@@ -181,7 +233,9 @@ def _skill_new(manager: SkillsManager, args: argparse.Namespace) -> int:
 def _with_fetch(handler: Handler, needed: Callable[[argparse.Namespace], tuple[list[str] | str, bool]]) -> Handler:
     def run(manager: SkillsManager, args: argparse.Namespace) -> int:
         if args.fetch_missing:
+            from ..manager import SkillsManager
             from .fetch import fetch_missing
+            from .index import Index
             from .install import robot_capabilities_of
 
             names, only_available = needed(args)
@@ -200,10 +254,10 @@ def _plan_skills(args: argparse.Namespace) -> tuple[list[str] | str, bool]:
 
 
 def _mission_skills(args: argparse.Namespace) -> tuple[list[str] | str, bool]:
-    from ..config import DEFAULT_FILE, load_config
+    from ..config import DEFAULT_FILE, default_config_file, load_config
     from .fetch import actions_in_domain
 
-    config = load_config(args.config or DEFAULT_FILE)
+    config = load_config(args.config or default_config_file() or DEFAULT_FILE)
     domain = config.components.get("knowledge_base", {}).get("domain")
     return (actions_in_domain(domain) if isinstance(domain, str) else []), True
 
@@ -240,6 +294,7 @@ def add_commands(commands: Any) -> None:
 
     search = sub.add_parser("search", help="skills whose name or description holds TEXT (reads the catalogue only)")
     search.add_argument("text")
+    search.add_argument("--json", action="store_true", help="the hits as one JSON array")
     _index_options(search)
     search.set_defaults(handler=_search)
 
@@ -249,6 +304,7 @@ def add_commands(commands: Any) -> None:
 
     show = sub.add_parser("show", help="a skill's or a package's descriptions, versions and compatibility")
     show.add_argument("name", help="a skill or a package")
+    show.add_argument("--json", action="store_true", help="the release (and the skill) as JSON")
     _index_options(show)
     show.set_defaults(handler=_show)
 

@@ -16,8 +16,8 @@ Robots point ``--index`` (or ``$REPAC_INDEX``) at the URL it prints; pip can use
 from __future__ import annotations
 
 import http.server
+import logging
 import socket
-import sys
 import threading
 import urllib.parse
 from concurrent.futures import ThreadPoolExecutor
@@ -26,6 +26,8 @@ from typing import Any
 
 from .errors import MarketError
 from .index import Index
+
+log = logging.getLogger(__name__)
 
 HOST = "127.0.0.1"  # the default: the marketplace is not offered to the network unless asked
 IDLE_TIMEOUT = 30.0
@@ -72,8 +74,8 @@ class _Handler(http.server.SimpleHTTPRequestHandler):
         self.send_error(404, "no index page here")
         return None
 
-    def log_message(self, format: str, *args: Any) -> None:
-        sys.stderr.write(f"{self.address_string()} {format % args}\n")
+    def log_message(self, format: str, *args: Any) -> None:  # one INFO line per request (`repac -v market serve`)
+        log.info("%s %s", self.address_string(), format % args)
 
 
 class MarketServer(http.server.HTTPServer):

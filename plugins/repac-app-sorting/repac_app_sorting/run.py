@@ -33,6 +33,7 @@ from repac_core.app import Application
 from repac_core.blackboard_store import remove_board
 from repac_core.config import parse_config
 from repac_core.errors import ConfigError
+from repac_core.files import toml_problem
 from repac_core.pddl import Domain
 from repac_core.plan import load_plan
 from repac_core.task import TaskStatus
@@ -63,8 +64,10 @@ def read_config(path: Path, stage: int, state: str | Path) -> tuple[Any, dict[st
     paths in the file are relative to it, the blackboard file is ``state``."""
     try:
         raw = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, tomllib.TOMLDecodeError) as error:
-        raise ConfigError(str(path), "-", f"cannot read: {error}") from error
+    except OSError as error:
+        raise ConfigError(str(path), "", f"cannot read: {error.strerror or error}") from error
+    except tomllib.TOMLDecodeError as error:
+        raise ConfigError(str(path), *toml_problem(error)) from error
     for table, key in _PATH_KEYS:
         section = raw
         for part in table.split("."):

@@ -24,6 +24,8 @@ def _factory(config: dict[str, Any]) -> Any:
 
 
 _factory.capabilities = CAPABILITIES
+#: The keys of ``[robot]`` besides ``name`` (``repac.toml``); the core refuses any other.
+_factory.keys = ("data_dir", "layout", "seed")
 
 
 @hookimpl
