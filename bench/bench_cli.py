@@ -3,6 +3,9 @@
 ``repac --help`` and ``repac skills list`` load every installed plugin (they must, to list
 its commands and skills) but should import no simulator, renderer or planner: plugins
 register cheaply and import heavy modules when a skill, robot or backend is first used.
+``repac market search`` loads no plugin and reads only the catalogue (an empty marketplace
+folder here). Building the parser imports only argparse-level code: every handler imports
+its own modules when it runs.
 
 Baselines, measured in the same run: ``python -c pass`` (the interpreter alone) and
 ``pytest --version`` (a plugin host of similar size). Each figure is the best of
@@ -18,6 +21,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import tempfile
 import time
 
 REPEAT = 11
@@ -29,25 +33,33 @@ COMMANDS = {
     "pytest --version": [sys.executable, "-m", "pytest", "--version"],
     "repac --help": [sys.executable, "-m", "repac_core", "--help"],
     "repac skills list": [sys.executable, "-m", "repac_core", "skills", "list"],
+    "repac market search": [sys.executable, "-m", "repac_core", "market", "search", "brick", "--index", "INDEX"],
 }
+MEASURED = ("repac --help", "repac skills list", "repac market search")
 
 
 def _once(argv: list[str]) -> float:
     start = time.perf_counter()
-    subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True)
+    subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # search: exit 1, no hit
     return time.perf_counter() - start
 
 
 def heavy_imports(words: list[str]) -> list[str]:
     """The heavy top-level packages ``repac WORDS`` imports (read off ``-X importtime``)."""
     done = subprocess.run([sys.executable, "-X", "importtime", "-m", "repac_core", *words],
-                          capture_output=True, text=True, check=True)
+                          capture_output=True, text=True)
     names = {line.rsplit("|", 1)[-1].strip().split(".")[0] for line in done.stderr.splitlines()
              if line.startswith("import time:")}
     return sorted(n for n in names if n in HEAVY)
 
 
 def main() -> int:
+    with tempfile.TemporaryDirectory(prefix="repac-bench-index-") as index:
+        COMMANDS["repac market search"][-1] = index
+        return _measure()
+
+
+def _measure() -> int:
     env_note = "MUJOCO_GL unset" if "MUJOCO_GL" not in os.environ else f"MUJOCO_GL={os.environ['MUJOCO_GL']}"
     best = dict.fromkeys(COMMANDS, float("inf"))
     for _ in range(REPEAT):
@@ -55,14 +67,14 @@ def main() -> int:
             best[name] = min(best[name], _once(argv))
     base, host = best["python -c pass"], best["pytest --version"]
     print(f"start-up, best of {REPEAT} interleaved runs ({env_note}):")
-    print(f"  python -c pass     {base:6.3f} s  (baseline: the interpreter)")
-    print(f"  pytest --version   {host:6.3f} s  (baseline: a plugin host)")
+    print(f"  python -c pass      {base:6.3f} s  (baseline: the interpreter)")
+    print(f"  pytest --version    {host:6.3f} s  (baseline: a plugin host)")
     ok = True
-    for name in ("repac --help", "repac skills list"):
+    for name in MEASURED:
         figure = best[name]
         heavy = heavy_imports(COMMANDS[name][3:])
         ok &= figure <= TARGET and not heavy
-        print(f"  {name:<18} {figure:6.3f} s  = {figure / host:4.2f}x pytest --version, "
+        print(f"  {name:<19} {figure:6.3f} s  = {figure / host:4.2f}x pytest --version, "
               f"{figure / base:4.1f}x python; target <= {TARGET} s: {'PASS' if figure <= TARGET else 'MISS'}; "
               f"heavy imports: {', '.join(heavy) or 'none'}")
     return 0 if ok else 1

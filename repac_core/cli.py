@@ -7,7 +7,6 @@ add their demo to ``repac demo`` through ``repac_register_demos`` (:mod:`repac_c
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 import os
 import sys
@@ -46,6 +45,8 @@ environment: REPAC_CONFIG names the default configuration file (else ./repac.tom
 
 def _dump(data: Any) -> None:
     """``--json``: one JSON document on stdout, for scripts."""
+    import json
+
     print(json.dumps(data, indent=2, sort_keys=False))
 
 
@@ -309,7 +310,7 @@ Handler = Callable[["SkillsManager", argparse.Namespace], int]
 
 def build_parser(manager: SkillsManager, argv: Sequence[str] = ()) -> argparse.ArgumentParser:
     """The ``repac`` parser; ``argv`` (the command line) tells ``repac demo`` which application's
-    options to add."""
+    options to add (none unless the command is ``demo``; every option without ``argv``)."""
     parser = argparse.ArgumentParser(prog="repac", description="Skills-based robot applications.",
                                      epilog=EXIT_CODES, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--version", action="version", version=f"repac {_version()}")
@@ -365,8 +366,18 @@ def build_parser(manager: SkillsManager, argv: Sequence[str] = ()) -> argparse.A
     demos, failed = collect_demos(manager.plugin_manager)
     for plugin, error in failed:
         print(f"repac: plugin {plugin} could not add its demo: {error}", file=sys.stderr)
-    add_demo_command(commands, demos, chosen_app(argv))
+    command = _command(argv)
+    add_demo_command(commands, demos, chosen_app(command), configure=not argv or command[:1] == ("demo",))
     return parser
+
+
+def _command(words: Sequence[str]) -> tuple[str, ...]:
+    """The command line from the command's name on (``-v``, ``-q``... before it left off)."""
+    words = tuple(words)
+    for index, word in enumerate(words):
+        if not word.startswith("-"):
+            return words[index:]
+    return ()
 
 
 #: Commands that never use the installed plugins, so they load none: browsing the catalogue
@@ -403,7 +414,7 @@ def _main(argv: Sequence[str] | None, words: tuple[str, ...], manager: SkillsMan
     if manager is None:
         from .manager import SkillsManager
 
-        manager = SkillsManager(installed=words[:2] not in _NO_PLUGINS)
+        manager = SkillsManager(installed=_command(words)[:2] not in _NO_PLUGINS)
         manager.load()
     parser = build_parser(manager, words)
     args = parser.parse_args(argv)

@@ -67,8 +67,11 @@ def default_demo(demos: dict[str, Demo]) -> Demo | None:
     return next(iter(demos.values())) if len(demos) == 1 else None
 
 
-def add_demo_command(commands: Any, demos: dict[str, Demo], app: str | None) -> None:
-    """``repac demo [--app NAME] [that application's options]`` (nothing if no demo is installed)."""
+def add_demo_command(commands: Any, demos: dict[str, Demo], app: str | None, configure: bool = True) -> None:
+    """``repac demo [--app NAME] [that application's options]`` (nothing if no demo is installed).
+
+    ``configure=False`` (another command runs) leaves the chosen application's options off, so
+    that its demo module, which knows its robot, is not imported."""
     if not demos:
         return
     default = default_demo(demos)
@@ -82,7 +85,8 @@ def add_demo_command(commands: Any, demos: dict[str, Demo], app: str | None) -> 
     if chosen is None:
         parser.set_defaults(handler=lambda manager, args: _no_choice(demos))
         return
-    chosen.configure(parser)
+    if configure:
+        chosen.configure(parser)
     parser.set_defaults(handler=chosen.handler)
 
 

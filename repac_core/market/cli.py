@@ -9,7 +9,6 @@ and ``packaging`` when it runs (``repac --help`` stays fast).
 from __future__ import annotations
 
 import argparse
-import json
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
@@ -46,6 +45,8 @@ def _catalogue(args: argparse.Namespace) -> Catalogue:
 
 def _dump(data: Any) -> None:
     """``--json``: one JSON document (catalogue text stays as published: JSON escapes control characters)."""
+    import json
+
     print(json.dumps(data, indent=2))
 
 

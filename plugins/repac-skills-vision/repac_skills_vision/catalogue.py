@@ -13,8 +13,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 
 @dataclass(frozen=True)
 class BrickType:
@@ -55,8 +53,12 @@ def catalogue_from_data(data: Mapping[str, Any]) -> Catalogue:
 
 
 def load_catalogue(path: str | Path) -> Catalogue:
-    """Read a catalogue from a ``bricks.yaml`` file."""
-    return catalogue_from_data(yaml.safe_load(Path(path).read_text(encoding="utf-8")))
+    """Read a catalogue from a ``bricks.yaml`` file (YAML is imported here: registering the
+    skills at every ``repac`` start reads none)."""
+    import yaml
+
+    with Path(path).open(encoding="utf-8") as stream:  # a syntax error names the file
+        return catalogue_from_data(yaml.safe_load(stream))
 
 
 LEGO = catalogue_from_data({
