@@ -90,6 +90,8 @@ KEYS: tuple[Key, ...] = (
     Key("components.planner.refresh", "str", None, "a plan run to look at the world again before "
         "replanning", True),
     Key("components.planner.attempts", "int", 3, "how often a mission is planned before it is given up"),
+    Key("components.planner.actions", "table", {}, "the action table: per PDDL action, the skill that "
+        "carries it out and how the parameters map (default: the skill of the action's name)"),
 )
 
 
