@@ -19,6 +19,7 @@ scipy, tarski or planner.
 from __future__ import annotations
 
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -38,10 +39,16 @@ COMMANDS = {
 MEASURED = ("repac --help", "repac skills list", "repac market search")
 
 
-def _once(argv: list[str]) -> float:
-    start = time.perf_counter()
+def _cpu() -> float:
+    used = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return used.ru_utime + used.ru_stime
+
+
+def _once(argv: list[str]) -> tuple[float, float]:
+    """Wall time and CPU time (user + system: what a loaded machine inflates least) of one run."""
+    start, cpu = time.perf_counter(), _cpu()
     subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # search: exit 1, no hit
-    return time.perf_counter() - start
+    return time.perf_counter() - start, _cpu() - cpu
 
 
 def heavy_imports(words: list[str]) -> list[str]:
@@ -62,19 +69,22 @@ def main() -> int:
 def _measure() -> int:
     env_note = "MUJOCO_GL unset" if "MUJOCO_GL" not in os.environ else f"MUJOCO_GL={os.environ['MUJOCO_GL']}"
     best = dict.fromkeys(COMMANDS, float("inf"))
+    cpu = dict.fromkeys(COMMANDS, float("inf"))
     for _ in range(REPEAT):
         for name, argv in COMMANDS.items():
-            best[name] = min(best[name], _once(argv))
+            wall, used = _once(argv)
+            best[name], cpu[name] = min(best[name], wall), min(cpu[name], used)
     base, host = best["python -c pass"], best["pytest --version"]
-    print(f"start-up, best of {REPEAT} interleaved runs ({env_note}):")
-    print(f"  python -c pass      {base:6.3f} s  (baseline: the interpreter)")
-    print(f"  pytest --version    {host:6.3f} s  (baseline: a plugin host)")
+    print(f"start-up, best of {REPEAT} interleaved runs ({env_note}; wall time, then CPU time):")
+    print(f"  python -c pass      {base:6.3f} s  cpu {cpu['python -c pass']:5.3f} s  (baseline: the interpreter)")
+    print(f"  pytest --version    {host:6.3f} s  cpu {cpu['pytest --version']:5.3f} s  (baseline: a plugin host)")
     ok = True
     for name in MEASURED:
         figure = best[name]
         heavy = heavy_imports(COMMANDS[name][3:])
         ok &= figure <= TARGET and not heavy
-        print(f"  {name:<19} {figure:6.3f} s  = {figure / host:4.2f}x pytest --version, "
+        print(f"  {name:<19} {figure:6.3f} s  cpu {cpu[name]:5.3f} s  = {figure / host:4.2f}x pytest --version "
+              f"({cpu[name] / cpu['pytest --version']:4.2f}x in cpu), "
               f"{figure / base:4.1f}x python; target <= {TARGET} s: {'PASS' if figure <= TARGET else 'MISS'}; "
               f"heavy imports: {', '.join(heavy) or 'none'}")
     return 0 if ok else 1

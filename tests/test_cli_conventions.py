@@ -3,10 +3,14 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from importlib.metadata import version
 from pathlib import Path
+
+import pytest
+from support import ROOT
 
 
 def _repac(*args: str, **kwargs) -> subprocess.CompletedProcess:
@@ -116,3 +120,26 @@ def test_verbose_shows_the_librarys_log_and_quiet_hides_warnings(tmp_path):
     assert run() == "repac: WARNING: repac_core.x: a warning\n"
     assert "repac: INFO: repac_core.x: some info" in run("-v")
     assert run("-q") == ""
+
+
+def test_mission_plan_only_as_json_from_repac_config_with_paths_relative_to_it(tmp_path):
+    """The LEGO stage-3 configuration, named by $REPAC_CONFIG, run from another folder: its
+    domain, symbol map and refresh plan are found next to it; the world is ./repac-stage3.sqlite."""
+    pytest.importorskip("repac_planners", reason="needs the installed planner backends")
+    from repac_core.blackboard import Blackboard
+
+    board = Blackboard.open(str(tmp_path / "repac-stage3.sqlite"))
+    with board.transaction() as tx:
+        tx.add("gripper", "gripper")
+        tx.add("table", "area")
+        tx.add("slot_0", "storage_slot", brick_type="2x4")
+        tx.add("brick_0", "brick", brick_type="2x4", location="table")
+    board.close()
+    stage3 = ROOT / "domains" / "lego" / "stage3"
+    env = {**os.environ, "REPAC_CONFIG": str(stage3 / "repac.toml"), "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    done = _repac("mission", str(stage3 / "refill.yaml"), "--plan-only", "--json", cwd=tmp_path, env=env)
+    assert done.returncode == 0, done.stderr
+    result = json.loads(done.stdout)
+    assert result["backend"] == "fast_downward" and "(location-filled slot_0)" in result["problem"]
+    assert [step["skill"] for step in result["steps"]] == ["pick_brick", "place_brick"]
+    assert result["steps"][0]["parameters"]["brick"] == "brick_0"
