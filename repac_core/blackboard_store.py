@@ -242,11 +242,11 @@ class SqliteStore:
                 statements.append((_UPDATE, (text, row_crc(object_id, object_type, text, seq), object_id)))
         self._transact(statements, "write failed, nothing changed")
         self._next = next_seq
-        for object_id, seq in seqs.items():
-            if seq is None:
+        for object_id, new_seq in seqs.items():
+            if new_seq is None:
                 self._seqs.pop(object_id, None)
             else:
-                self._seqs[object_id] = seq
+                self._seqs[object_id] = new_seq
 
     def replace(self, rows: list[Row]) -> None:
         """Make the file hold exactly ``rows``, in one transaction."""

@@ -100,6 +100,7 @@ def _run_plan(manager: SkillsManager, args: argparse.Namespace) -> int:
     finally:
         app.close()
     if task.status is TaskStatus.DONE:
+        assert task.finished is not None and task.started is not None  # a DONE task has both times
         print(f"plan {plan.name!r} done: {len(plan.steps)} step(s) in {task.finished - task.started:.2f} s")
         return 0
     print(f"plan {plan.name!r} {task.status}: {task.failure}", file=sys.stderr)

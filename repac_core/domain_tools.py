@@ -87,7 +87,7 @@ def generate_domain(descriptions: Iterable[SkillDescription], name: str = "repac
     narrow = {k: dict(v) for k, v in (narrow or {}).items()}
     used = {o.type for s in skills for o in s.objects} | {t for v in narrow.values() for t in v.values()}
     parents = hierarchy(used, subtypes)
-    parameters = {s.name: _parameters(s, narrow.pop(s.name, {}), parents) for s in skills}
+    parameters = {s.name: _parameters(s, dict(narrow.pop(s.name, {})), parents) for s in skills}
     if narrow:
         raise PlanningError(f"narrow: {', '.join(sorted(narrow))}: no planning skill of that name")
     predicates = predicate_signatures(skills, parents, {k: dict(v) for k, v in parameters.items()})

@@ -30,6 +30,13 @@ class Formula:
     terms: tuple[str, ...] = ()  # op == "=": the two terms
     variables: Variables = ()  # op in (forall, exists)
 
+    @property
+    def atom_literal(self) -> Literal:
+        """The literal of an ``atom`` formula (callers have checked ``op``; typed as never None)."""
+        if self.literal is None:
+            raise ValueError(f"a {self.op!r} formula has no literal")
+        return self.literal
+
     def __str__(self) -> str:
         if self.op == "atom":
             return str(self.literal)
@@ -90,7 +97,7 @@ def as_literal(formula: Formula) -> Literal | None:
     if formula.op == "atom":
         return formula.literal
     if formula.op == "not" and formula.children[0].op == "atom":
-        inner = formula.children[0].literal
+        inner = formula.children[0].atom_literal
         return Literal(inner.predicate, inner.arguments, True)
     return None
 
@@ -122,7 +129,7 @@ def ground(formula: Formula, binding: Mapping[str, str], objects_of: ObjectsOfTy
     over ``objects_of(type)`` (a type's objects and its subtypes'), ``=`` decided, simplified."""
     op = formula.op
     if op == "atom":
-        lit = formula.literal
+        lit = formula.atom_literal
         return atom(lit.predicate, (binding.get(a, a) for a in lit.arguments))
     if op == "=":
         left, right = (binding.get(t, t) for t in formula.terms)
@@ -145,7 +152,7 @@ def holds(formula: Formula, present: Callable[[Atom], bool]) -> bool:
     """Whether a ground ``formula`` is true when ``present(atom)`` says which atoms are."""
     op = formula.op
     if op == "atom":
-        return present((formula.literal.predicate, *formula.literal.arguments))
+        return present((formula.atom_literal.predicate, *formula.atom_literal.arguments))
     if op == "not":
         return not holds(formula.children[0], present)
     if op == "and":
@@ -158,7 +165,7 @@ def holds(formula: Formula, present: Callable[[Atom], bool]) -> bool:
 def atoms_of(formula: Formula) -> Iterator[Literal]:
     """Every atom in ``formula`` (as positive literals), for checking them against a domain."""
     if formula.op == "atom":
-        yield formula.literal
+        yield formula.atom_literal
     for child in formula.children:
         yield from atoms_of(child)
 

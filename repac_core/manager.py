@@ -20,6 +20,7 @@ from .composite import CompositeSkill, Flow
 from .context import SkillContext
 from .description import SkillDescription
 from .errors import DescriptionError, PluginError, RepacError, UnknownSkillError
+from .events import StatusEvent
 from .plugins import BUILTIN, PluginInfo, call_each, load_plugins, make_plugin_manager
 from .skill import PrimitiveSkill, Skill
 
@@ -226,11 +227,11 @@ class SkillsManager:
 
     def context(self, robot: Any = None, services: dict[str, Any] | None = None) -> SkillContext:
         """A context whose skills create their children through this manager."""
-        observers = [self._publish_status] if self.plugin_manager.hook.repac_skill_status.get_hookimpls() else []
+        observers: list[Callable[[StatusEvent], None]] = [self._publish_status] if self.plugin_manager.hook.repac_skill_status.get_hookimpls() else []
         return SkillContext(robot=robot, factory=self.create, services=dict(services or {}),
                             observers=observers)
 
-    def _publish_status(self, event: Any) -> None:
+    def _publish_status(self, event: StatusEvent) -> None:
         self.plugin_manager.hook.repac_skill_status(event=event)
 
     def make_robot(self, name: str, config: dict[str, Any] | None = None) -> Any:

@@ -209,7 +209,7 @@ def _formula(form: Any, domain: Domain, source: str, where: str, bound: set[str]
 def _respell(formula: Formula, lowered: dict[str, str]) -> Formula:
     """Object names as the KB spells them (the goal text is read lower-cased)."""
     if formula.op == "atom":
-        lit = formula.literal
+        lit = formula.atom_literal
         return atom(lit.predicate, (lowered.get(a, a) for a in lit.arguments))
     if formula.op == "=":
         return Formula("=", terms=tuple(lowered.get(t, t) for t in formula.terms))
@@ -227,7 +227,8 @@ def _show(form: Any) -> str:
 
 def _typed_variables(items: list[Any], domain: Domain, source: str, where: str,
                      head: str) -> list[tuple[str, str]]:
-    variables, pending = [], []
+    variables: list[tuple[str, str]] = []
+    pending: list[str] = []
     tokens = list(items)
     while tokens:
         token = tokens.pop(0)

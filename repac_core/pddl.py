@@ -112,7 +112,8 @@ class Domain:
         predicates = {p.name: Predicate(p.name, tuple(s.name for s in p.sort))
                       for p in language.predicates if not p.builtin}
         constants = {c.name: c.sort.name for c in language.constants() if c.sort.name not in _NUMERIC}
-        actions, features = {}, {}
+        actions: dict[str, Action] = {}
+        features: dict[str, str] = {}
         for name, action in problem.actions.items():
             where = f"in action {name} ({source}, line {_line_of(text, f'(:action {name}')})"
             actions[name] = _action(action, where)
@@ -266,7 +267,8 @@ def _effects(effect, where: str, variables: tuple[tuple[str, str], ...] = ()) ->
 
 def _action(action, where: str) -> Action:
     precondition = _formula(action.precondition, where)
-    plain, conditional = [], []
+    plain: list[Effect] = []
+    conditional: list[Effect] = []
     for effect in action.effects:
         for one in _effects(effect, where):
             (plain if one.condition.op == "true" and not one.variables else conditional).append(one)

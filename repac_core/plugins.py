@@ -121,9 +121,11 @@ def discover(group: str = ENTRY_POINT_GROUP) -> Iterable[tuple[metadata.EntryPoi
 
 def _plugin_info(ep: metadata.EntryPoint) -> PluginInfo:
     dist = ep.dist
+    if dist is None:  # an entry point always comes from a distribution here (metadata.entry_points)
+        raise ValueError(f"entry point {ep.name!r} belongs to no distribution")
     name, version, requires = _headers(dist)
     if requires is None:  # none declared, or an egg-info that keeps them in requires.txt
-        requires = dist.requires or ()
+        requires = list(dist.requires or ())
     return PluginInfo(ep.name, name or "?", version or "", _core_requirement(requires))
 
 
@@ -218,8 +220,9 @@ def _plain_release_allows(requirement: str, version: str) -> bool | None:
     comparison is comparison of the zero-padded release tuples; this spares start-up
     the import of packaging.specifiers (about 4 ms).
     """
-    clauses = [_PLAIN_CLAUSE.fullmatch(c) for c in requirement.split(",")]
-    if not _RELEASE.fullmatch(version) or not all(clauses):
+    matched = [_PLAIN_CLAUSE.fullmatch(c) for c in requirement.split(",")]
+    clauses = [c for c in matched if c is not None]
+    if not _RELEASE.fullmatch(version) or len(clauses) != len(matched):
         return None
     width = max(len(c[2].split(".")) for c in clauses) + len(version.split("."))
     have = _release(version, width)

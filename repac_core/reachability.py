@@ -89,7 +89,7 @@ class Task:
             types = {f"?{v}": t for v, t in action.parameters}
             for part in conjuncts(action.precondition):
                 if part.op == "atom":
-                    lit = part.literal
+                    lit = part.atom_literal
                     self.joined.setdefault(lit.predicate, []).append(tuple(
                         self.typed.get(types.get(a, "object"), set()) if a.startswith("?") else a
                         for a in lit.arguments))
@@ -136,7 +136,7 @@ class Task:
     def holds(self, formula: Formula, binding: Binding) -> bool:
         op = formula.op
         if op == "atom":
-            return _ground(formula.literal, binding) in self.facts
+            return _ground(formula.atom_literal, binding) in self.facts
         if op == "=":
             left, right = (binding.get(t, t) for t in formula.terms)
             return left == right
@@ -144,8 +144,8 @@ class Task:
             inner = formula.children[0]
             if inner.op == "=":
                 return not self.holds(inner, binding)
-            if inner.op == "atom" and inner.literal.predicate in self.static:
-                return _ground(inner.literal, binding) not in self.facts
+            if inner.op == "atom" and inner.atom_literal.predicate in self.static:
+                return _ground(inner.atom_literal, binding) not in self.facts
             return True  # relaxed: a negated fluent may be made true
         if op == "and":
             return all(self.holds(c, binding) for c in formula.children)
@@ -283,7 +283,7 @@ def relaxed_reachable(domain: Domain, objects: Mapping[str, str], atoms: Iterabl
     plans = []
     for action in domain.actions.values():
         parts = conjuncts(action.precondition)
-        positives = [p.literal for p in parts if p.op == "atom"]
+        positives = [p.atom_literal for p in parts if p.op == "atom"]
         rest = [p for p in parts if p.op != "atom"]
         compiled = CompiledAction(action, task) if action.is_strips and positives else None
         if compiled is not None and compiled.useless:

@@ -45,7 +45,7 @@ def _load(root: Path, value: str) -> Any:
 
 
 def _label(item: Any) -> str:
-    return item if isinstance(item, str) else getattr(item, "style", None) or getattr(item, "__name__", repr(item))
+    return item if isinstance(item, str) else str(getattr(item, "style", None) or getattr(item, "__name__", repr(item)))
 
 
 def describe(root: Path) -> dict[str, Any]:

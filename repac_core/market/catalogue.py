@@ -27,7 +27,10 @@ MAX_BYTES = 32 << 20
 """The largest catalogue read (32 MiB; a catalogue of 1,000 releases is about 10 MiB)."""
 _SHA256 = re.compile(r"[0-9a-fA-F]{64}")
 _RELEASE_KEYS = ("name", "version", "summary", "wheel", "sha256", "size", "requires_core",
-                 "requires_python", "requires_dist", "skills", "provides", "published")
+                 "requires_python", "requires_dist", "skills", "provides", "published", "readme")
+README_CHARS = 20_000
+"""The most of a package's README (its wheel's long description) a release keeps: enough for any
+plugin's page, while a 1,000-release catalogue stays well under :data:`MAX_BYTES`."""
 
 
 @dataclass(frozen=True)
@@ -46,6 +49,7 @@ class Release:
     skills: tuple[SkillDescription, ...] = ()
     provides: Mapping[str, tuple[str, ...]] = field(default_factory=dict)  # robots, planners, ...
     published: str = ""
+    readme: str = ""  # the wheel's long description, printable and capped (see publish.readme_of)
 
     @property
     def project(self) -> str:
@@ -89,6 +93,7 @@ class Release:
             "skills": [s.to_dict() for s in self.skills],
             "provides": {k: list(v) for k, v in sorted(self.provides.items())},
             "published": self.published,
+            "readme": self.readme,
         }
 
     @classmethod
@@ -121,7 +126,7 @@ class Release:
                    data["sha256"].lower(), size, str(data.get("requires_core", "")),
                    str(data.get("requires_python", "")), _requirements(data, where),
                    tuple(skills), {k: tuple(map(str, v)) for k, v in provides.items()},
-                   str(data.get("published", "")))
+                   str(data.get("published", "")), str(data.get("readme", "")))
 
 
 def _requirements(data: Mapping[str, Any], where: str) -> tuple[str, ...]:

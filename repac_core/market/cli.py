@@ -7,7 +7,7 @@ subparsers object. Browsing (``search``, ``show``, ``list``) reads only the cata
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from packaging.requirements import Requirement
@@ -68,8 +68,8 @@ def _publish(manager: SkillsManager, args: argparse.Namespace) -> int:
     return 0
 
 
-def _table(rows: list[tuple[str, ...]]) -> str:
-    rows = [tuple(printable(c, keep_lines=False) for c in row) for row in rows]
+def _table(raw: Sequence[tuple[str, ...]]) -> str:
+    rows = [tuple(printable(c, keep_lines=False) for c in row) for row in raw]
     widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]) - 1)]
     return "\n".join("  ".join(c.ljust(w) for c, w in zip(r, widths)) + "  " + r[-1] for r in rows)
 
@@ -122,6 +122,8 @@ def _show(manager: SkillsManager, args: argparse.Namespace) -> int:
         installed = _installed_note(release)
         for skill in release.skills:
             _print(f"\n{format_description(skill)}\nInstalled here: {installed}")
+        if release.readme:  # the package's README, as published (printable, capped)
+            _print(f"\nREADME of {release.name}:\n\n{release.readme}")
         return 0
     offering = catalogue.skill_releases(args.name)
     if not offering:

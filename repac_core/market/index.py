@@ -26,7 +26,7 @@ import time
 import urllib.error
 import urllib.parse
 import urllib.request
-from collections.abc import Iterable, Iterator
+from collections.abc import Generator, Iterable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -121,7 +121,7 @@ class Index:
             chunks.close()
         return digest.hexdigest()
 
-    def _chunks(self, relative: str, limit: int, what: str) -> Iterator[bytes]:
+    def _chunks(self, relative: str, limit: int, what: str) -> Generator[bytes, None, None]:
         """The file's bytes as they arrive, stopped at ``limit`` bytes or ``total_timeout`` seconds."""
         deadline = time.monotonic() + self.total_timeout
         done = 0

@@ -19,15 +19,17 @@ from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 
+from packaging.metadata import InvalidMetadata, Metadata
 from packaging.requirements import InvalidRequirement, Requirement
 from packaging.utils import canonicalize_name
 from packaging.version import InvalidVersion
 
-from .catalogue import Catalogue, Release
+from .catalogue import README_CHARS, Catalogue, Release
 from .errors import MarketError, PublishError
 from .index import CATALOGUE, SIMPLE, Index, IndexWriter, locked, project_page, root_page, sha256_of
 from .names import RESERVED, is_reserved
 from .recover import recover
+from .text import printable
 from .wheelmeta import parse_metadata, read_wheel_metadata
 
 Say = Callable[[str], None]
@@ -131,8 +133,25 @@ def inspect(source: Path, work: Path, isolation: bool = True, allow_no_skills: b
         "requires_python": meta.requires_python, "requires_dist": requires,
         "skills": found.get("skills", []), "provides": provides,
         "published": datetime.now(UTC).isoformat(timespec="seconds"),
+        "readme": readme_of(metadata),
     }, label)
     return Built(source, wheel, metadata, release)
+
+
+def readme_of(metadata: bytes, limit: int = README_CHARS) -> str:
+    """The long description (the README) in a wheel's METADATA, as ``repac market show`` prints it.
+
+    Anyone who publishes writes it, so it is made :func:`printable` (no terminal escapes)
+    and cut at ``limit`` characters, saying so; "" when the package sets no ``readme``.
+    """
+    try:
+        text = Metadata.from_email(metadata, validate=False).description or ""
+    except (InvalidMetadata, ValueError, KeyError):
+        return ""  # parse_metadata has already checked the fields publishing needs
+    text = printable(text).strip()
+    if len(text) > limit:
+        text = text[:limit].rstrip() + f"\n[... the README goes on; {len(text) - limit} more characters in the wheel]"
+    return text
 
 
 def requires_core(requires: Sequence[str]) -> str:

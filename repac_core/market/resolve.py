@@ -73,7 +73,7 @@ def _applies(requirement: Requirement, extras: Iterable[str], environment: dict[
 class _Resolver:
     def __init__(self, catalogue: Catalogue, metadata_of: MetadataOf, named: set[str]) -> None:
         self.catalogue, self.metadata_of, self.named = catalogue, metadata_of, named
-        self.environment = dict(default_environment())
+        self.environment = {k: str(v) for k, v in default_environment().items()}
         self.result = Resolution()
         self.chosen: dict[str, Release] = {}
         self.extras: dict[str, set[str]] = {}

@@ -138,5 +138,6 @@ def make_server(index: Index, port: int = 0, host: str = HOST, idle_timeout: flo
 
 def url_of(server: http.server.HTTPServer) -> str:
     host, port = server.server_address[:2]
+    host = host.decode() if isinstance(host, bytes) else host  # an AF_INET address: always str
     return f"http://{host}:{port}/"
 
