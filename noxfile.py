@@ -39,9 +39,11 @@ def ensure_chromium(session: nox.Session) -> None:
 
 @nox.session
 def tests(session: nox.Session) -> None:
-    """Run the test suite of the core and of every plugin."""
+    """Lint (ruff, mypy), then run the test suite of the core and of every plugin."""
     ensure_chromium(session)
-    install_repac(session, "test", "docs")  # tests/test_docs.py builds the site and runs its examples
+    install_repac(session, "test", "docs", "lint")  # tests/test_docs.py builds the site and runs its examples
+    if not session.posargs:  # the whole run (the README's test command, .ci/run) lints first
+        _lint(session)
     paths = ["tests", *(str((p / "tests").relative_to(ROOT)) for p in PLUGINS if (p / "tests").is_dir())]
     session.run("pytest", *(session.posargs or paths), env={"MUJOCO_GL": "egl"})
 
@@ -63,9 +65,14 @@ def docs(session: nox.Session) -> None:
 
 @nox.session(default=False)
 def lint(session: nox.Session) -> None:
-    """Check the code with ruff."""
-    session.install(*nox.project.dependency_groups(PYPROJECT, "lint"))
-    session.run("ruff", "check", *(session.posargs or ["."]))
+    """Check the code with ruff and the core's types with mypy (its settings: [tool.mypy])."""
+    install_repac(session, "lint")  # mypy reads the core's dependencies (pluggy, packaging, yaml stubs)
+    _lint(session, *session.posargs)
+
+
+def _lint(session: nox.Session, *paths: str) -> None:
+    session.run("ruff", "check", *(paths or ["."]))
+    session.run("mypy", "repac_core")
 
 
 @nox.session(default=False)

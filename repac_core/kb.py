@@ -15,8 +15,8 @@ are atoms the blackboard never changes.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
-from typing import TYPE_CHECKING, Any
+from collections.abc import Callable, Iterable, Mapping
+from typing import TYPE_CHECKING, Any, cast
 
 from .blackboard import Blackboard, Change, ChangeKind
 from .description import Literal
@@ -66,7 +66,7 @@ class KnowledgeBase:
             self._on_changes([Change(ChangeKind.ADDED, o.id, None, o) for o in board])
             self._unsubscribe = board.subscribe(self._on_changes)
             for rule in self._fixed:  # true of nothing pointing at a subject that may not exist
-                self._recompute(rule.subject, rule)
+                self._recompute(rule.fixed_subject, rule)
 
     # -- reading ---------------------------------------------------------------
     @property
@@ -154,12 +154,12 @@ class KnowledgeBase:
         if identity:
             for rule in self._fixed:  # a named object's atoms that name this one
                 if rule.kind == "link" and object_id in self._subject_targets(rule):
-                    self._recompute(rule.subject, rule)
+                    self._recompute(rule.fixed_subject, rule)
         for target, rule in targets:
             self._recompute(target, rule)
 
     def _subject_targets(self, rule: Rule) -> tuple[Any, ...]:
-        values = self._subject_values.get(rule.subject) or {}
+        values = self._subject_values.get(rule.fixed_subject) or {}
         return tuple(values.get(p) for p in rule.parameters)
 
     def _subject_changed(self, object_id: str, raw: Mapping[str, Any] | None) -> None:
@@ -232,7 +232,7 @@ class KnowledgeBase:
         if kind == "link":
             targets = tuple(values.get(p) for p in rule.parameters)
             if all(self._fits(t, wanted) for t, wanted in zip(targets, rule.types[len(head):], strict=True)):
-                return {(rule.predicate, *head, *targets)}
+                return {(rule.predicate, *head, *cast("tuple[str, ...]", targets))}  # each fits: an object name
         elif kind == "flag":
             if values.get(rule.parameter) is True:
                 return {(rule.predicate, *head)}
@@ -316,6 +316,7 @@ class KnowledgeBase:
         arguments = literal.arguments if rule.subject is not None else literal.arguments[1:]
         known = self._subject_values.get(subject) if rule.subject is not None else self._values.get(subject)
         current = {**(known or {}), **writes.get(subject, {})}
+        wanted: dict[str, Any]
         if rule.kind == "flag":
             wanted = {rule.parameter: not literal.negated}
         elif rule.kind == "link":
@@ -350,6 +351,10 @@ def make_knowledge_base(config: Mapping[str, Any], board: Blackboard) -> Knowled
     raw = config.get("facts", [])
     if not isinstance(raw, list) or not all(isinstance(f, str) for f in raw):
         raise PlanningError("knowledge_base: facts: expected a list of atoms, e.g. [\"(connected a b)\"]")
-    facts = [static_fact(text, domain, symbols.rules, lambda problem, i=i: PlanningError(
-        f"knowledge_base: facts[{i}]: {problem}")) for i, text in enumerate(raw)]
+    facts = [static_fact(text, domain, symbols.rules, _fact_error(i)) for i, text in enumerate(raw)]
     return KnowledgeBase(domain, symbols, board, facts)
+
+
+def _fact_error(i: int) -> Callable[[str], PlanningError]:
+    """The error for a bad ``facts[i]`` of the knowledge_base configuration."""
+    return lambda problem: PlanningError(f"knowledge_base: facts[{i}]: {problem}")

@@ -40,11 +40,13 @@ class CompiledAction:
         #: add effects anything reads (a precondition, a condition, the goal), and whether a
         #: precondition can ever match what they add (by the types: a part put into a kit slot
         #: can never be taken from a conveyor): only those join
-        self.adds = [(*spec(e), joinable) for e in action.effects if not e.negated
-                     for joinable in [self._joinable(e, action, task)] if joinable or task.keeps(e.predicate)]
+        self.adds: list[tuple[str, tuple[int | str, ...], bool]] = [
+            (*spec(e), joinable) for e in action.effects if not e.negated
+            for joinable in [self._joinable(e, action, task)] if joinable or task.keeps(e.predicate)]
         self.deletes = [spec(e) for e in action.effects if e.negated and task.keeps_deleted(e.predicate)]
         #: the parameters those effects name: bindings that agree on them add nothing new
-        self.relevant = sorted({a for _, args, *_ in (*self.adds, *self.deletes) for a in args if isinstance(a, int)})
+        named = [args for _, args, _ in self.adds] + [args for _, args in self.deletes]
+        self.relevant = sorted({a for args in named for a in args if isinstance(a, int)})
         self.useless = not self.adds and not self.deletes
         static = task.static
         self.static_negatives = [spec(lit) for lit in action.preconditions if lit.negated and lit.predicate in static]
@@ -63,7 +65,7 @@ class CompiledAction:
         """(literal, position to look up by or None for a membership test) after the seed."""
         bound = set(a for a in self.positives[seed][1] if isinstance(a, int)) if seed is not None else set()
         left = [i for i in range(len(self.positives)) if i != seed]
-        order = []
+        order: list[tuple[int, int | None]] = []
         while left:
             def score(i: int, bound: set[int] = bound) -> tuple[int, int]:
                 args = [a for a in self.positives[i][1] if isinstance(a, int)]
@@ -124,7 +126,8 @@ class CompiledAction:
                 candidates = by_predicate.get(predicate, ())
             else:
                 a = args[lookup]
-                candidates = index.get((predicate, lookup, values[a] if isinstance(a, int) else a), ())
+                value = values[a] if isinstance(a, int) else a
+                candidates = index.get((predicate, lookup, value), ()) if value is not None else ()
             for fact in candidates:
                 set_now = bind(args, fact)
                 if set_now is not None:
@@ -136,6 +139,7 @@ class CompiledAction:
             step(0)
             return
         predicate, args = positives[seed]
+        assert delta is not None  # a seed is a precondition matching what the last round added (delta)
         for fact in delta.get(predicate, ()):
             set_now = bind(args, fact)
             if set_now is not None:

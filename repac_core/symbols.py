@@ -76,6 +76,13 @@ class Rule:
         return self.parameters[0] if self.parameters else ""
 
     @property
+    def fixed_subject(self) -> str:
+        """The fixed blackboard object of a rule that has one (callers have checked ``subject``)."""
+        if self.subject is None:
+            raise ValueError(f"the rule of {self.predicate!r} has no fixed subject")
+        return self.subject
+
+    @property
     def writable(self) -> bool:
         return self.kind in _WRITABLE
 
@@ -95,7 +102,8 @@ class ObjectTyping:
     def pddl_type(self, parameters: Mapping[str, Any]) -> str | None:
         if self.fixed is not None:
             return self.fixed
-        return (self.types or {}).get(as_text(parameters.get(self.by)))
+        chosen = parameters.get(self.by) if self.by is not None else None  # by is set when fixed is not
+        return (self.types or {}).get(as_text(chosen))
 
 
 @dataclass(frozen=True)
@@ -232,8 +240,10 @@ def _facts(raw: Any, domain: Domain, rules: Mapping[str, Rule], fail: Callable[.
         return ()
     if not isinstance(raw, list) or not all(isinstance(f, str) for f in raw):
         raise fail(("facts",), "expected a list of atoms, e.g. [\"(connected a b)\"]")
-    return tuple(static_fact(text, domain, rules, lambda problem, i=i: fail(("facts", str(i)), problem))
-                 for i, text in enumerate(raw))
+    def failing(i: int) -> Callable[[str], PlanningError]:
+        return lambda problem: fail(("facts", str(i)), problem)
+
+    return tuple(static_fact(text, domain, rules, failing(i)) for i, text in enumerate(raw))
 
 
 def static_fact(text: str, domain: Domain, rules: Mapping[str, Rule], fail: Callable[[str], Exception]) -> Literal:

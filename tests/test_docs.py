@@ -63,6 +63,10 @@ NOT_RUN = {
     ".venv/bin/python -m pip install": "the install page's commands need the package index; nox installs with the "
                                        "same pip call, and test_the_install_page_names_every_plugin checks the list",
     "MUJOCO_GL=egl .venv/bin/": "runs what the lines before installed",
+    "python3 -m pip install --isolated": "a robot's install from a marketplace: tests/test_bootstrap.py runs it",
+    "python3 -m pip download": "needs the package index: tests/test_bootstrap.py makes the same wheel folder",
+    "repac market install repac-app-lego --index SKILL_REPO_URL": "the robot's next step: "
+                                                                   "tests/test_bootstrap.py runs it",
 }
 INFO = re.compile(r'(?P<language>[\w-]+)(?:[ \t]+title="(?P<title>[^"]+)")?[^\n]*$\n', re.MULTILINE)
 CHECKER = doctest.OutputChecker()

@@ -1,0 +1,66 @@
+"""A robot machine set up from the marketplace alone, as the README's "Without nox" section says:
+the core is published into a marketplace, a fresh virtual environment made in an empty folder
+installs it with the README's one command (only the marketplace and a folder of the core's three
+dependency wheels asked, whatever the machine's pip configuration adds), then
+``repac market install`` brings a plugin and ``repac skills list`` shows its skill.
+
+Real parts: pip builds and installs, a real venv, the real CLI.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shlex
+import subprocess
+import sys
+import venv
+
+import pytest
+from market_support import PLUGINS, Env, quiet_publish
+from support import ROOT
+
+pytestmark = pytest.mark.slow
+CORE_DEPENDENCIES = ("pluggy>=1.5", "pyyaml>=6", "packaging>=23")  # as the core's pyproject.toml says
+
+
+def readme_robot_command() -> list[str]:
+    """The robot machine's install command, as the README's "Without nox" section writes it."""
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    section = text.split("## Without nox", 1)[1].split("\n## ", 1)[0]
+    lines = [line for line in section.splitlines() if "--index-url SKILL_REPO_URL/simple" in line]
+    assert len(lines) == 1, "the README's Without nox section has one robot install command"
+    return shlex.split(lines[0].split("#", 1)[0])
+
+
+def test_the_core_comes_from_the_marketplace_then_the_plugins(tmp_path):
+    index = tmp_path / "skill-repo"
+    published = quiet_publish([ROOT, PLUGINS / "repac-skills-basic"], index, allow_reserved=True)
+    assert [r.name for r in published] == ["repac", "repac-skills-basic"]
+    # The connected machine's part: the core's three dependencies as wheels (pip's own configuration).
+    wheels = tmp_path / "wheels"
+    subprocess.run([sys.executable, "-m", "pip", "download", "-q", "--only-binary=:all:", "-d", str(wheels),
+                    *CORE_DEPENDENCIES], check=True, capture_output=True, timeout=600)
+
+    empty = tmp_path / "robot"
+    empty.mkdir()
+    robot = Env(empty / "env")
+    venv.create(robot.path, with_pip=True)
+    command = readme_robot_command()
+    assert command[:3] == ["python3", "-m", "pip"] and "--isolated" in command
+    command = [str(robot.bin / "python"), *(a.replace("SKILL_REPO_URL", index.as_uri()).replace(
+        "WHEELS", str(wheels)) for a in command[1:])]
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV", "REPAC_INDEX")}
+    result = subprocess.run(command, capture_output=True, text=True, cwd=empty, env=env, timeout=600)
+    assert result.returncode == 0, result.stdout + result.stderr
+    shown = robot.run("python", "-m", "pip", "show", "repac", cwd=empty, check=True).stdout
+    assert re.search(r"^Version: 0\.1\.0$", shown, re.M)
+
+    robot.run("repac", "market", "install", "repac-skills-basic", "--index", str(index), cwd=empty, check=True)
+    listed = robot.run("repac", "skills", "list", cwd=empty, check=True).stdout
+    assert re.search(r"^skill +wait +repac-skills-basic +0\.1\.0 +loaded", listed, re.M), listed
+    # the package's README, published with it, is what `market show` prints
+    page = robot.run("repac", "market", "show", "repac-skills-basic", "--index", str(index), cwd=empty,
+                     check=True).stdout
+    assert "README of repac-skills-basic:" in page
+    assert "It is also the smallest complete plugin to copy" in page
