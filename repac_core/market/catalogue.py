@@ -29,8 +29,9 @@ _SHA256 = re.compile(r"[0-9a-fA-F]{64}")
 _RELEASE_KEYS = ("name", "version", "summary", "wheel", "sha256", "size", "requires_core",
                  "requires_python", "requires_dist", "skills", "provides", "published", "readme")
 README_CHARS = 20_000
-"""The most of a package's README (its wheel's long description) a release keeps: enough for any
-plugin's page, while a 1,000-release catalogue stays well under :data:`MAX_BYTES`."""
+"""The most of a package's README (its wheel's long description) a release keeps: every plugin's
+README here whole (the longest is 18 kB), while a catalogue of 1,000 releases with a README this long
+each (about 30 MB) stays under :data:`MAX_BYTES`."""
 
 
 @dataclass(frozen=True)
