@@ -73,6 +73,9 @@ class Index:
     def __init__(self, location: str | Path | None = None, timeout: float | None = None,
                  total_timeout: float | None = None) -> None:
         text = resolve_location(str(location) if location is not None else None)
+        split = urllib.parse.urlsplit(text)
+        if split.scheme == "file":  # the folder as pip's --index-url names it (file:///srv/skill-repo)
+            text = urllib.request.url2pathname(split.path)
         self.remote = urllib.parse.urlsplit(text).scheme in ("http", "https")
         self.location = text.rstrip("/") + "/" if self.remote else str(Path(text).resolve())
         self.timeout = default_timeout() if timeout is None else timeout
