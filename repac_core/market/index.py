@@ -26,7 +26,7 @@ import time
 import urllib.error
 import urllib.parse
 import urllib.request
-from collections.abc import Iterable, Iterator
+from collections.abc import Generator, Iterable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -73,6 +73,9 @@ class Index:
     def __init__(self, location: str | Path | None = None, timeout: float | None = None,
                  total_timeout: float | None = None) -> None:
         text = resolve_location(str(location) if location is not None else None)
+        split = urllib.parse.urlsplit(text)
+        if split.scheme == "file":  # the folder as pip's --index-url names it (file:///srv/skill-repo)
+            text = urllib.request.url2pathname(split.path)
         self.remote = urllib.parse.urlsplit(text).scheme in ("http", "https")
         self.location = text.rstrip("/") + "/" if self.remote else str(Path(text).resolve())
         self.timeout = default_timeout() if timeout is None else timeout
@@ -121,7 +124,7 @@ class Index:
             chunks.close()
         return digest.hexdigest()
 
-    def _chunks(self, relative: str, limit: int, what: str) -> Iterator[bytes]:
+    def _chunks(self, relative: str, limit: int, what: str) -> Generator[bytes, None, None]:
         """The file's bytes as they arrive, stopped at ``limit`` bytes or ``total_timeout`` seconds."""
         deadline = time.monotonic() + self.total_timeout
         done = 0
