@@ -25,6 +25,11 @@ what other processes take; CPU time mostly does not). Target: overhead <= 1.25x 
 time). ``--profile [N]`` first prints a cProfile of one demo run on the robot-controller thread (the N costliest functions by own time, 25 by default): where the time goes beside
 ``mj_step``, for finding what to make cheaper.
 
+Recording overhead (issue 15.1): the same demo with the execution record on (``[record] path``,
+every status event, step and result written to SQLite, one transaction per control cycle
+with events) against off, interleaved with the runs above: best-of-21 wall time on / off and
+process CPU time on / off. Target: <= 1.05x.
+
     MUJOCO_GL=egl python bench/bench_stage1_rtf.py [--profile [N]]
 """
 
@@ -35,6 +40,7 @@ import cProfile
 import os
 import pstats
 import sys
+import tempfile
 import threading
 import time
 
@@ -48,8 +54,10 @@ from repac_cell_mujoco import MujocoCell  # noqa: E402
 
 from repac_core import SkillsManager  # noqa: E402
 from repac_core.app import Application  # noqa: E402
+from repac_core.config import parse_config  # noqa: E402
 
 TARGET = 1.25
+RECORD_TARGET = 1.05
 REPEAT = 21
 
 
@@ -70,10 +78,12 @@ CPU: list[float] = []
 """Process CPU seconds of the last demo_run / replay (the main thread only waits meanwhile)."""
 
 
-def demo_run(manager: SkillsManager, stage, cls=MujocoCell) -> tuple[float, float, MujocoCell]:
-    """Simulated and wall seconds of one demo run on a fresh cell."""
+def demo_run(manager: SkillsManager, stage, cls=MujocoCell, record: str | None = None,
+             ) -> tuple[float, float, MujocoCell]:
+    """Simulated and wall seconds of one demo run on a fresh cell (``record``: its record file)."""
     cell = cls({"data_dir": str(stage.data.folder)})
-    app = Application(manager=manager, robot=cell)
+    config = parse_config({"record": {"path": record}}) if record else None
+    app = Application(config, manager=manager, robot=cell)
     try:
         start, cpu = time.perf_counter(), time.process_time()
         rows = run_products(app, cell, stage)
@@ -155,11 +165,16 @@ def main() -> None:
     steps = sum(n for _, _, n in log)
     step_s = recorded.timestep
     # Interleaved, so that a slow spell of a shared machine hits both sides alike.
-    walls, raws, copies, rests, cpus = [], [], [], [], {"demo": [], "raw": [], "copy": []}
+    walls, raws, copies, rests, cpus = [], [], [], [], {"demo": [], "raw": [], "copy": [], "record": []}
+    recorded_walls: list[float] = []
+    record = os.path.join(tempfile.mkdtemp(prefix="bench-record-"), "record.sqlite")
+    demo_run(manager, stage, record=record)  # warm up the record's imports and file
     for _ in range(REPEAT):
         sim, wall, _ = demo_run(manager, stage)
         walls.append(wall)
         cpus["demo"] += CPU
+        recorded_walls.append(demo_run(manager, stage, record=record)[1])
+        cpus["record"] += CPU
         raws.append(replay(stage, log, True))
         cpus["raw"] += CPU
         copies.append(replay(stage, log, False))
@@ -184,7 +199,26 @@ def main() -> None:
     cpu_overhead = min(cpus["demo"]) / (min(cpus["raw"]) - min(cpus["copy"]))
     print(f"  the same by process CPU time           {cpu_overhead:.2f}x  (best of {REPEAT} each; CPU time leaves "
           "out the time other processes of a busy machine take, wall time does not)")
+    record_wall = min(recorded_walls) / wall
+    record_cpu = min(cpus["record"]) / min(cpus["demo"])
+    events = _events(record)
+    print(f"  execution record on / off              {record_wall:.3f}x wall ({min(recorded_walls):.3f} s / "
+          f"{wall:.3f} s), {record_cpu:.3f}x CPU time (best of {REPEAT} each; {events} events per demo run "
+          f"recorded) (target <= {RECORD_TARGET}x)")
     print(verdict(overhead <= TARGET, f"stage-1 demo overhead over raw mj_step {overhead:.2f}x (target <= {TARGET}x)"))
+    print(verdict(record_wall <= RECORD_TARGET, f"execution record overhead {record_wall:.3f}x wall, "
+                                                f"{record_cpu:.3f}x CPU (target <= {RECORD_TARGET}x)"))
+
+
+def _events(record: str) -> int:
+    """Events the record holds per demo run (the file holds REPEAT + 1 runs)."""
+    import sqlite3
+
+    db = sqlite3.connect(record)
+    try:
+        return db.execute("SELECT COUNT(*) FROM repac_events").fetchone()[0] // (REPEAT + 1)
+    finally:
+        db.close()
 
 
 if __name__ == "__main__":

@@ -48,6 +48,33 @@ class Application:
         self.tasks = TaskController(self.manager.create, self.context, on_progress, self._limits())
         self.controller = RobotController(self.tasks, on_task=lambda what, task: (
             hook.repac_task_started(task=task) if what == "started" else hook.repac_task_finished(task=task)))
+        self.record = self._open_record()
+
+    def _open_record(self) -> Any:
+        """The execution record, attached as an observer (see :mod:`repac_core.record`), or None.
+
+        Its file: ``[record] path``, else the blackboard's file (stage 2 and 3); a stage-1
+        application without a ``path`` keeps none, nor does ``enabled = false``.
+        """
+        if not self.config.record_enabled:
+            return None
+        board = getattr(self.services.get("blackboard"), "board", None)
+        board_file = getattr(board, "path", None)
+        path = Path(self.config.record_path) if self.config.record_path else board_file
+        if path is None:
+            return None
+        from .record import Recorder
+
+        try:
+            record = Recorder(path, board=board_file is not None and path.resolve() == board_file.resolve())
+        except RepacError:
+            self.close()  # the board and the robot are let go; the record file is left as it is
+            raise
+        self.context.observers.append(record.observe)
+        if board is not None:
+            board.subscribe(record.board_changed)
+        self.tasks.record = self.controller.record = record
+        return record
 
     def _limits(self) -> TimeLimits:
         """The watchdog's time limits: the configuration's over what the skills declare."""
@@ -114,6 +141,10 @@ class Application:
     def close(self) -> None:
         """Finish queued tasks, then close the services and the robot."""
         self.controller.shutdown()
+        record = getattr(self, "record", None)
+        if record is not None:
+            record.close()
+            self.record = None
         for service in self.services.values():
             close = getattr(service, "close", None)
             if callable(close):

@@ -27,6 +27,7 @@ from .plugins import call_each
 from .reuse import SkillSet, format_reuse, reuse_report
 from .showing import format_description
 from .task import Progress, TaskStatus
+from .trace_cli import add_trace_commands
 
 
 def _skills_list(manager: SkillsManager, args: argparse.Namespace) -> int:
@@ -281,6 +282,7 @@ def build_parser(manager: SkillsManager, argv: Sequence[str] = ()) -> argparse.A
     add_plan_command(commands)
     _add_market_commands(commands)
     add_board_commands(commands)
+    add_trace_commands(commands)
 
     def register(name: str, help: str, configure: Callable[[argparse.ArgumentParser], Any],
                  handler: Handler) -> None:
@@ -300,7 +302,7 @@ def build_parser(manager: SkillsManager, argv: Sequence[str] = ()) -> argparse.A
 #: Commands that never use the installed plugins, so they load none: browsing the catalogue
 #: never imports or runs skill code, and publishing or scaffolding skips the load (about 1 s).
 _NO_PLUGINS = {("market", "search"), ("market", "show"), ("market", "list"), ("market", "serve"),
-               ("market", "publish"), ("skill", "new")}
+               ("market", "publish"), ("skill", "new"), ("trace", "list"), ("trace", "show")}
 
 
 def _version() -> str:

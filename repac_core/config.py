@@ -12,6 +12,9 @@
     [components.blackboard]   # stage 2 and 3 only; each table goes to the component's factory
     path = "repac-state.sqlite"
 
+    [record]                  # the execution record (repac_core.record)
+    path = "repac-record.sqlite"
+
     [watchdog]                # time limits of acting states, in seconds (repac_core.limits)
     stopping = 5.0
 
@@ -36,6 +39,7 @@ STAGE_COMPONENTS: dict[int, frozenset[str]] = {
     3: frozenset({"blackboard", "knowledge_base", "planner"}),
 }
 DEFAULT_FILE = "repac.toml"
+_SECTIONS = ("application", "robot", "components", "record", "watchdog")
 
 
 @dataclass(frozen=True)
@@ -77,6 +81,9 @@ KEYS: tuple[Key, ...] = (
     Key("components.planner.refresh", "str", None, "a plan run to look at the world again before "
         "replanning"),
     Key("components.planner.attempts", "int", 3, "how often a mission is planned before it is given up"),
+    Key("record.path", "str", None, "the SQLite file of the execution record (`repac trace`); by default "
+        "the blackboard's file at stage 2 and 3, and no record at stage 1"),
+    Key("record.enabled", "bool", True, "`false` keeps no execution record (and `--resume` cannot work)"),
 )
 
 
@@ -95,6 +102,8 @@ class AppConfig:
     components: dict[str, dict[str, Any]] = field(default_factory=dict)
     source: str = "<defaults>"
     watchdog: WatchdogConfig = field(default_factory=WatchdogConfig)
+    record_path: str | None = None
+    record_enabled: bool = True
 
 
 def load_config(path: str | Path) -> AppConfig:
@@ -114,8 +123,8 @@ def parse_config(data: dict[str, Any], source: str = "<config>") -> AppConfig:
         return ConfigError(source, key, problem)
 
     for key in data:
-        if key not in ("application", "robot", "components", "watchdog"):
-            raise fail(key, "unknown section (sections: application, robot, components, watchdog)")
+        if key not in _SECTIONS:
+            raise fail(key, f"unknown section (sections: {', '.join(_SECTIONS)})")
     app = _table(data, "application", fail)
     known = section_keys("application")
     for key in app:
@@ -144,8 +153,23 @@ def parse_config(data: dict[str, Any], source: str = "<config>") -> AppConfig:
     for component in sorted(allowed - set(components)):
         raise fail(f"components.{component}", f"missing: stage {stage} needs it")
     watchdog = parse_watchdog(data.get("watchdog", {}), fail)
+    record_path, record_enabled = _record(_table(data, "record", fail), fail)
     return AppConfig(name, stage, robot_name, robot, {k: dict(v) for k, v in components.items()}, source,
-                     watchdog)
+                     watchdog, record_path, record_enabled)
+
+
+def _record(table: dict[str, Any], fail: Any) -> tuple[str | None, bool]:
+    """The ``[record]`` keys: where the execution record goes, and whether there is one."""
+    known = section_keys("record")
+    for key in table:
+        if key not in known:
+            raise fail(f"record.{key}", f"unknown key (keys: {', '.join(known)})")
+    path, enabled = table.get("path"), table.get("enabled", True)
+    if path is not None and (not isinstance(path, str) or not path):
+        raise fail("record.path", "must be a file path")
+    if not isinstance(enabled, bool):
+        raise fail("record.enabled", f"must be true or false, got {enabled!r}")
+    return path, enabled
 
 
 def _table(data: dict[str, Any], key: str, fail: Any) -> dict[str, Any]:

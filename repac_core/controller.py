@@ -41,6 +41,9 @@ class RobotController:
         self._worker: threading.Thread | None = None
         self._lock = threading.Lock()
         self._refusing: int | None = None  # the signal after which no task starts
+        #: The execution record (:class:`repac_core.record.Recorder`), if the application keeps one:
+        #: it opens a task's row before the start hooks and closes it after the finish hooks.
+        self.record: Any = None
         tasks.on_abandon = self._abandoned
         interrupts.track(self)
 
@@ -168,7 +171,7 @@ class RobotController:
                 _pass_on_interrupt()
 
     def _run(self, task: Task) -> None:
-        broken = self._notify("started", task)
+        broken = self._recorded("task_started", task) or self._notify("started", task)
         if broken:
             task._end(TaskStatus.FAILED, StepFailure("", "", "", broken))
         else:
@@ -184,9 +187,23 @@ class RobotController:
             error = f"{failure}; then {broken}" if failure else broken
             task._end(TaskStatus.FAILED, StepFailure(failure.step if failure else "", failure.skill if failure else "",
                                                      failure.state if failure else "", error))
+        broken = self._recorded("task_ended", task)
+        if broken:
+            failure = task.failure
+            task._end(TaskStatus.FAILED, StepFailure("", "", "", f"{failure}; then {broken}" if failure else broken))
         task._release()
         if self._current is task:
             self._current = None
+
+    def _recorded(self, what: str, task: Task) -> str | None:
+        """Tell the execution record; returns what went wrong, if anything (the task fails of it)."""
+        if self.record is None:
+            return None
+        try:
+            getattr(self.record, what)(task)
+        except RepacError as error:
+            return str(error)
+        return None
 
     def _notify(self, what: str, task: Task) -> str | None:
         """Call ``on_task``; returns what went wrong in it, if anything."""

@@ -113,6 +113,7 @@ class Task:
     failure: StepFailure | None = None
     started: float | None = None
     finished: float | None = None
+    record_id: int | None = None  # its row in the execution record (repac_core.record), if one is kept
 
     def __post_init__(self) -> None:
         self._done = threading.Event()
@@ -122,6 +123,7 @@ class Task:
         self._held = False
         self._finishing = False  # past the end of the plan: commands are refused
         self.skill: Skill | None = None
+        self.on_status: Callable[[Task, TaskStatus], None] | None = None  # the execution record's
         # supervision (see repac_core.watchdog)
         self._beat = INF  # when the running cycle began; inf while waiting or between steps
         self._driving = False  # the driving thread is in a skill's cycles
@@ -188,6 +190,8 @@ class Task:
             with self._lock:
                 self.status = status
                 self._lock.notify_all()
+            if self.on_status is not None:
+                self.on_status(self, status)
 
     def _claim(self) -> bool:
         """QUEUED -> RUNNING; False if the task was cancelled meanwhile."""
@@ -237,6 +241,9 @@ class TaskController:
         self.watchdog = Watchdog(self.limits, self._apply_late, self._abandon)
         context.observers.append(self.watchdog.observe)
         self.on_abandon: Callable[[Task], None] | None = None
+        #: The execution record (:class:`repac_core.record.Recorder`), attached by the application:
+        #: told of every step, and its batch of events written at the end of each cycle that made one.
+        self.record: Any = None
 
     def run(self, task: Task) -> Task:
         """Execute the task's plan to its end on the calling thread."""
@@ -305,12 +312,15 @@ class TaskController:
         return TaskStatus.FAILED if aborted else TaskStatus.STOPPED, StepFailure(step.id, step.skill, state, what)
 
     def _publish(self, task: Task, index: int, step: Step, status: str) -> str | None:
-        """Tell ``on_progress``; returns what went wrong in the callback, if anything."""
-        callback = self.on_progress
-        if callback is None:
+        """Tell the record and ``on_progress``; returns what went wrong in them, if anything."""
+        callback, record = self.on_progress, self.record
+        if callback is None and record is None:
             return None
         try:
-            callback(Progress(task.id, index, len(task.plan.steps), step.id, step.skill, status))
+            if record is not None:  # first: what a progress line announces is already recorded
+                record.step(task, index, status)
+            if callback is not None:
+                callback(Progress(task.id, index, len(task.plan.steps), step.id, step.skill, status))
         except BaseException as error:  # noqa: BLE001 - the task fails, the controller goes on
             if isinstance(error, KeyboardInterrupt):
                 task._interrupt_main = True
@@ -386,6 +396,8 @@ class TaskController:
 
     def _cycles(self, task: Task, skill: Skill, commands: bool) -> State:
         step, execute, paced, clock = skill.step, State.EXECUTE, skill.cycle_time > 0, time.monotonic
+        record = self.record
+        pending, flush = (record.pending, record.flush) if record is not None else ((), None)
         while True:
             task._beat = clock()
             if commands and task._request is not None:
@@ -396,6 +408,8 @@ class TaskController:
                 if isinstance(error, KeyboardInterrupt):
                     task._interrupt_main = True
                 state = skill.state
+            if pending:  # this cycle's status events and board changes: one transaction
+                flush()
             if state is execute and not paced:  # the hot path: one motion cycle after another
                 continue
             if state in RESTING:
