@@ -66,13 +66,13 @@ class Application:
         from .record import Recorder
 
         try:
-            record = Recorder(path, board=board_file is not None and path.resolve() == board_file.resolve())
+            record = Recorder(path, in_board=board_file is not None and path.resolve() == board_file.resolve())
         except RepacError:
             self.close()  # the board and the robot are let go; the record file is left as it is
             raise
         self.context.observers.append(record.observe)
         if board is not None:
-            board.subscribe(record.board_changed)
+            record.attach_board(board)
         self.tasks.record = self.controller.record = record
         return record
 
@@ -128,9 +128,10 @@ class Application:
         runner = MissionRunner(planner, self.run, refresh, planner.attempts, on_event)
         return runner.run(mission, backend)
 
-    def submit(self, plan: ActionPlan) -> Task:
-        """Queue the plan on the robot controller; returns the task."""
-        return self.controller.submit(plan)
+    def submit(self, plan: ActionPlan, **resume: Any) -> Task:
+        """Queue the plan on the robot controller; returns the task (``resume``: see
+        :meth:`RobotController.submit`)."""
+        return self.controller.submit(plan, **resume)
 
     def run(self, plan: ActionPlan, timeout: float | None = None) -> Task:
         """Submit the plan and wait until it has finished."""

@@ -21,7 +21,7 @@ import os
 import sqlite3
 import threading
 import zlib
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -215,6 +215,9 @@ class SqliteStore:
         self._seqs = {s.id: s.seq for s in stored}
         self._next = max(self._seqs.values(), default=0) + 1
         self.loaded = [(s.id, s.type, s.parameters) for s in stored]
+        #: More statements for the same SQLite transaction as each write: the execution record
+        #: (repac_core.record) logs a task's changes with them, so a crash keeps both or neither.
+        self.with_each_write: Callable[[list[Write]], list[tuple[str, tuple[Any, ...]]]] | None = None
 
     def _migrate(self, stored: list[_Stored]) -> None:
         """Schema 1 had no checksums: add them, in one transaction."""
@@ -229,6 +232,7 @@ class SqliteStore:
         seqs: dict[str, int | None] = {}
         statements: list[tuple[str, tuple[Any, ...]]] = []
         next_seq = self._next
+        changes = list(changes)
         for kind, object_id, object_type, text in changes:
             if kind == "removed":
                 seqs[object_id] = None
@@ -240,6 +244,8 @@ class SqliteStore:
             else:
                 seq = self._seqs[object_id]
                 statements.append((_UPDATE, (text, row_crc(object_id, object_type, text, seq), object_id)))
+        if self.with_each_write is not None:
+            statements += self.with_each_write(changes)
         self._transact(statements, "write failed, nothing changed")
         self._next = next_seq
         for object_id, seq in seqs.items():

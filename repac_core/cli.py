@@ -27,7 +27,7 @@ from .plugins import call_each
 from .reuse import SkillSet, format_reuse, reuse_report
 from .showing import format_description
 from .task import Progress, TaskStatus
-from .trace_cli import add_trace_commands
+from .trace_cli import add_trace_commands, resume_plan
 
 
 def _skills_list(manager: SkillsManager, args: argparse.Namespace) -> int:
@@ -97,7 +97,7 @@ def _run_plan(manager: SkillsManager, args: argparse.Namespace) -> int:
     try:
         plan = app.load_plan(args.plan)
         app.tasks.on_progress = _StepPrinter()
-        task = app.run(plan)
+        task = resume_plan(app, plan) if getattr(args, "resume", False) else app.run(plan)
     finally:
         app.close()
     if task.status is TaskStatus.DONE:
@@ -269,6 +269,7 @@ def build_parser(manager: SkillsManager, argv: Sequence[str] = ()) -> argparse.A
     run = commands.add_parser("run", help="run an action plan (YAML) and show its progress")
     run.add_argument("plan", help="the plan file")
     run.add_argument("--config", help="application configuration (default: ./repac.toml if present)")
+    run.add_argument("--resume", action="store_true", help="go on with the plan's task a crash left unfinished")
     run.set_defaults(handler=_run)
 
     mission = commands.add_parser("mission", help="plan and run a mission (stage 3)")

@@ -47,13 +47,17 @@ class RobotController:
         tasks.on_abandon = self._abandoned
         interrupts.track(self)
 
-    def submit(self, plan: ActionPlan) -> Task:
+    def submit(self, plan: ActionPlan, *, first_step: int = 0, results: dict[str, dict[str, Any]] | None = None,
+               resumes: int | None = None) -> Task:
         """Queue a checked plan; returns the task (status ``queued``).
+
+        A resumed task (:mod:`repac_core.resume`) starts at ``first_step`` with the
+        ``results`` of the steps done before the crash; ``resumes`` is the recorded task it goes on with.
 
         Raises :class:`~repac_core.interrupts.Interrupted` once a signal interrupted
         the run (:class:`~repac_core.interrupts.StopOnSignals`): no new task starts.
         """
-        task = Task(plan)
+        task = Task(plan, results=dict(results or {}), first_step=first_step, resumes=resumes)
         with self._lock:
             if self._refusing is not None:
                 raise interrupts.Interrupted(self._refusing)

@@ -9,10 +9,18 @@ read it back.
 Why it is cheap on the hot path: the record is an *observer*. It is attached
 through the mechanisms that already exist (the skills' status observers, the
 blackboard's subscribers, the robot controller's task start and end) and only
-appends tuples to a list while a skill runs. The task controller writes that
-list out at the end of a control cycle that produced events, one SQLite
-transaction per batch (``flush``); a cycle without events costs one truth test.
-So a ``kill -9`` loses at most the events of the cycle it interrupted.
+appends tuples to a list while a skill runs. The task controller offers that
+batch at the end of each control cycle that left one (a cycle without events costs
+one truth test), and it is written, one SQLite transaction per batch, once it is
+:data:`FLUSH_EVERY` old, and at once when a step starts (with the end of the step
+before it), fails or stops, when the task is held and when it ends. So a ``kill -9``
+loses at most the status events of the last 50 ms, and a step's end only in the
+instant before the next step starts. Blackboard changes are written in the board's
+own transaction when the record is in its file (with the events pending before
+them), so a crash keeps both or neither: a resume sees a step that wrote the board
+as done even if its end was lost. (A transaction costs about 40-90 us of CPU here;
+the stage-1 demo makes some 700 events and 90 steps in 0.6 s: one transaction per
+cycle that made events cost 9 %.)
 
 Where it is written: the blackboard's own file at stage 2 and 3 (the record
 travels with the world it describes, in tables of its own beside the board's),
@@ -37,6 +45,8 @@ from typing import Any
 from .errors import RepacError
 
 RECORD_SCHEMA = 1
+#: Seconds a batch of status events may wait before it is written (steps are written at once).
+FLUSH_EVERY = 0.05
 _MAGIC = b"SQLite format 3\x00"
 _TABLES = """
 CREATE TABLE IF NOT EXISTS repac_record_meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -54,7 +64,7 @@ CREATE TABLE IF NOT EXISTS repac_tasks (
     resumes INTEGER
 );
 CREATE TABLE IF NOT EXISTS repac_events (
-    seq INTEGER PRIMARY KEY AUTOINCREMENT,
+    seq INTEGER PRIMARY KEY,  -- the rowid: in order, as no event is ever deleted
     task INTEGER NOT NULL,
     time REAL NOT NULL,
     kind TEXT NOT NULL,
@@ -62,7 +72,6 @@ CREATE TABLE IF NOT EXISTS repac_events (
     what TEXT NOT NULL,
     data TEXT
 );
-CREATE INDEX IF NOT EXISTS repac_events_task ON repac_events (task, seq);
 """
 _EVENT = "INSERT INTO repac_events (task, time, kind, name, what, data) VALUES (?, ?, ?, ?, ?, ?)"
 
@@ -152,12 +161,14 @@ class Recorder:
     (status events) or from any thread that writes the blackboard.
     """
 
-    def __init__(self, path: str | Path, *, board: bool = False) -> None:
+    def __init__(self, path: str | Path, *, in_board: bool = False) -> None:
+        """``in_board``: ``path`` is the blackboard's file (see :meth:`attach_board`)."""
         self.path = Path(path)
         if not self.path.parent.is_dir():
             raise RecordError(self.path, f"folder {self.path.parent} does not exist")
-        check_file(self.path, board=board)
+        check_file(self.path, board=in_board)
         self.pending: list[tuple[Any, ...]] = []
+        self._due = 0.0  # when the pending batch must be written
         self._lock = threading.Lock()
         self._task: int | None = None  # the record id of the running task
         try:
@@ -175,8 +186,40 @@ class Recorder:
         task = self._task
         if task is not None:
             data = _json({"detail": event.detail, "error": event.error}) if event.detail or event.error else None
+            if not self.pending:
+                self._due = time.monotonic() + FLUSH_EVERY
             self.pending.append((task, event.time, "status", event.skill,
                                  f"{event.from_state.value} -> {event.to_state.value}", data))
+
+    def attach_board(self, board: Any) -> None:
+        """Record the running task's blackboard changes.
+
+        When the record is in the board's own file, they are written in the board's
+        SQLite transaction (with the cycle's events before them): a crash keeps the
+        change and its record, or neither, which is what lets a resume tell whether an
+        interrupted step's changes had landed. Otherwise the record hears of them as a
+        subscriber, just after they are committed.
+        """
+        store = getattr(board, "_store", None)
+        if store is not None and store.path.resolve() == self.path.resolve():
+            store.with_each_write = self._board_rows
+        else:
+            board.subscribe(self.board_changed)
+
+    def _board_rows(self, changes: list[tuple[str, str, str, str]]) -> list[tuple[str, tuple[Any, ...]]]:
+        """Statements for the board's transaction: the pending events, then one row per change."""
+        task = self._task
+        if task is None:
+            return []
+        now = time.time()
+        with self._lock:
+            rows = [(_EVENT, event) for event in self.pending]
+            del self.pending[:]
+        for kind, object_id, object_type, text in changes:
+            data = None if kind == "removed" else f'{{"type":{json.dumps(object_type)},"parameters":{text}}}'
+            rows.append((_EVENT, (task, now, "board", object_id, str(kind.value if hasattr(kind, "value") else kind),
+                                  data)))
+        return rows
 
     def board_changed(self, changes: Iterable[Any]) -> None:
         """A blackboard transaction (a blackboard subscriber): one row per changed object."""
@@ -189,12 +232,14 @@ class Recorder:
                 data = (f'{{"type":{json.dumps(change.after.type)},"parameters":{change.encoded}}}'
                         if change.after is not None else None)
                 self.pending.append((task, now, "board", change.id, change.kind.value, data))
+            self._write_pending()
 
     def task_status(self, task: Any, status: Any) -> None:
         """The task's own status changed (held between steps, running again)."""
         record_id = getattr(task, "record_id", None)
         if record_id is not None:
             self.pending.append((record_id, time.time(), "task", task.plan.name, str(status), None))
+            self.flush()
 
     def step(self, task: Any, index: int, status: str) -> None:
         """A step started (with its parameters) or ended (with its results, if done)."""
@@ -204,13 +249,17 @@ class Recorder:
         step = task.plan.steps[index]
         if status == "started":
             try:
-                data = _json({"index": index, "skill": step.skill, "parameters": step.resolve(task.results)})
+                parameters = step.resolve(task.results)
             except (KeyError, TypeError):  # a reference the plan check let through: the step fails on it
-                data = _json({"index": index, "skill": step.skill, "parameters": {}})
+                parameters = {}
+            data = _json({"index": index, "skill": step.skill, "parameters": parameters})
         else:
             data = _json({"index": index, "skill": step.skill, "results": task.results.get(step.id, {})})
+        if not self.pending:
+            self._due = time.monotonic() + FLUSH_EVERY
         self.pending.append((record_id, time.time(), "step", step.id, status, data))
-        self.flush()
+        if status != "done":  # a step's end is written with the next step's start, or the task's end
+            self.flush()
 
     # -- tasks -------------------------------------------------------------------------
     def task_started(self, task: Any) -> None:
@@ -241,6 +290,11 @@ class Recorder:
                 self._task = None
 
     # -- writing -----------------------------------------------------------------------
+    def cycle_end(self) -> None:
+        """The task controller, after a cycle that left events: write them once they are due."""
+        if time.monotonic() >= self._due:
+            self.flush()
+
     def flush(self) -> None:
         """Write the events of the cycle in one transaction."""
         with self._lock:

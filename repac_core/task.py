@@ -114,6 +114,8 @@ class Task:
     started: float | None = None
     finished: float | None = None
     record_id: int | None = None  # its row in the execution record (repac_core.record), if one is kept
+    first_step: int = 0  # a resumed task (repac_core.resume) starts past the steps done before the crash
+    resumes: int | None = None  # ... and names the recorded task it goes on with
 
     def __post_init__(self) -> None:
         self._done = threading.Event()
@@ -242,7 +244,7 @@ class TaskController:
         context.observers.append(self.watchdog.observe)
         self.on_abandon: Callable[[Task], None] | None = None
         #: The execution record (:class:`repac_core.record.Recorder`), attached by the application:
-        #: told of every step, and its batch of events written at the end of each cycle that made one.
+        #: told of every step, and offered its batch of events at the end of each cycle that left one.
         self.record: Any = None
 
     def run(self, task: Task) -> Task:
@@ -296,7 +298,8 @@ class TaskController:
 
     def _run_steps(self, task: Task) -> tuple[TaskStatus, StepFailure | None]:
         steps = task.plan.steps
-        for index, step in enumerate(steps):
+        for index in range(task.first_step, len(steps)):
+            step = steps[index]
             task.current_step = index
             outcome = self._run_step(task, index, step)
             if outcome is not None:
@@ -397,7 +400,7 @@ class TaskController:
     def _cycles(self, task: Task, skill: Skill, commands: bool) -> State:
         step, execute, paced, clock = skill.step, State.EXECUTE, skill.cycle_time > 0, time.monotonic
         record = self.record
-        pending, flush = (record.pending, record.flush) if record is not None else ((), None)
+        pending, cycle_end = (record.pending, record.cycle_end) if record is not None else ((), None)
         while True:
             task._beat = clock()
             if commands and task._request is not None:
@@ -408,8 +411,8 @@ class TaskController:
                 if isinstance(error, KeyboardInterrupt):
                     task._interrupt_main = True
                 state = skill.state
-            if pending:  # this cycle's status events and board changes: one transaction
-                flush()
+            if pending:  # status events waiting: the record writes them when they are due
+                cycle_end()
             if state is execute and not paced:  # the hot path: one motion cycle after another
                 continue
             if state in RESTING:

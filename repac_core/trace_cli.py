@@ -108,6 +108,20 @@ def event_line(start: float, event: Any) -> str:
     return f"{head}task {event.what}"
 
 
+def resume_plan(app: Any, plan: Any) -> Any:
+    """``repac run PLAN --resume``: run the plan's unfinished task on from where the record says."""
+    from .resume import find_resume_point
+
+    if app.record is None:
+        raise RepacError(f"{app.config.source}: --resume needs the execution record, and this application "
+                         "keeps none (set [record] path, or use a blackboard file)")
+    point = find_resume_point(app.record.path, plan)
+    print(point.note, flush=True)
+    task = app.submit(plan, first_step=point.first_step, results=point.results, resumes=point.task.id)
+    task.wait()
+    return task
+
+
 def _show(manager: Any, args: argparse.Namespace) -> int:
     from .record import read_task
 

@@ -1,0 +1,126 @@
+"""Resume after a crash (``repac run PLAN --resume``): go on from the first step not done.
+
+The execution record (:mod:`repac_core.record`) says which steps of the last,
+unfinished task of the plan were done (across earlier resumes of it, too). The
+resumed task starts at the first step not done, with the recorded results of the
+steps before it, so a completed step is never repeated.
+
+The interrupted step (started, not done) is the one that needs judgement. Its
+blackboard changes are written in one transaction at COMPLETING, with their record
+(the record lives in the board's file); the process may have died just after that
+commit. So the step counts as done when the record holds board changes it made;
+otherwise it runs again, and its STARTING
+re-checks its preconditions against the blackboard before anything moves (a brick
+that is not where the step expects it fails the step, naming why).
+
+What is *not* restored: the state of a simulated or real robot. On the simulated
+cell the physics starts afresh (the world as the cell's data describe it, not as
+the crash left it): resume is for plans whose world lives on the blackboard.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .errors import RepacError
+from .plan import ActionPlan, Ref
+from .record import EventRecord, TaskRecord, plan_digest, read_task, read_tasks
+
+
+@dataclass
+class ResumePoint:
+    """Where a resumed task starts, and why."""
+
+    task: TaskRecord
+    first_step: int
+    results: dict[str, dict[str, Any]] = field(default_factory=dict)
+    note: str = ""
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def find_resume_point(record: Path, plan: ActionPlan) -> ResumePoint:
+    """The point to resume ``plan`` from, or a :class:`RepacError` saying why there is none."""
+    source = str(Path(plan.source).resolve())
+    mine = [t for t in read_tasks(record) if t.source == source]
+    if not mine:
+        raise RepacError(f"{record}: no recorded task of plan {plan.source}: nothing to resume")
+    last = mine[-1]
+    if not last.unfinished:
+        raise RepacError(f"{record}: task {last.id} of plan {plan.source} ended {last.status}: nothing to resume "
+                         "(run it again without --resume)")
+    if last.pid != os.getpid() and _alive(last.pid):
+        raise RepacError(f"{record}: task {last.id} of plan {plan.source} is still running in process {last.pid}")
+    if plan_digest(plan.source) != last.plan_sha256:
+        raise RepacError(f"{plan.source}: the plan file changed since task {last.id} ran; not resuming "
+                         "(nothing was run; run it without --resume to start afresh)")
+    events = _chain_events(record, last, {t.id: t for t in mine})
+    done, results = _done(events)
+    first = next((i for i, step in enumerate(plan.steps) if step.id not in done), len(plan.steps))
+    note = f"resuming task {last.id} of plan {plan.name!r}: {first} of {len(plan.steps)} step(s) were done"
+    if first < len(plan.steps):
+        step = plan.steps[first]
+        started = [e for e in events if e.kind == "step" and e.name == step.id and e.what == "started"]
+        if started and _landed(events, started[-1]):
+            first += 1
+            note += f"; step {step.id!r} was interrupted after its blackboard changes were written: it counts as done"
+            _check_no_use(plan, first, step.id)
+        elif started:
+            note += (f"; step {step.id!r} ({step.skill}) was interrupted before its changes were written: "
+                     "it runs again, its preconditions checked as it starts")
+    if first < len(plan.steps):
+        note += f"; going on with step {first + 1} ({plan.steps[first].id!r})"
+    return ResumePoint(last, first, results, note)
+
+
+def _chain_events(record: Path, last: TaskRecord, tasks: dict[int, TaskRecord]) -> list[EventRecord]:
+    """The events of ``last`` and of the tasks it resumed, oldest first."""
+    chain, task, seen = [], last, set()
+    while task is not None and task.id not in seen:
+        seen.add(task.id)
+        chain.append(task)
+        task = tasks.get(task.resumes) if task.resumes else None
+    events: list[EventRecord] = []
+    for task in reversed(chain):
+        events += read_task(record, task.id)[1]
+    return events
+
+
+def _done(events: list[EventRecord]) -> tuple[set[str], dict[str, dict[str, Any]]]:
+    done, results = set(), {}
+    for event in events:
+        if event.kind == "step" and event.what == "done":
+            done.add(event.name)
+            results[event.name] = dict((event.data or {}).get("results", {}))
+    return done, results
+
+
+def _landed(events: list[EventRecord], started: EventRecord) -> bool:
+    """Did the interrupted step's blackboard transaction commit before the process died?
+
+    Exact when the record is in the board's file (the change and its record are one
+    SQLite transaction); with a record file of its own, a crash in the instant between
+    the two commits would go unseen.
+    """
+    return any(e.kind == "board" for e in events if e.seq > started.seq)
+
+
+def _check_no_use(plan: ActionPlan, first: int, step_id: str) -> None:
+    """A step counted as done without its results: no later step may need them."""
+    for later in plan.steps[first:]:
+        for name, value in later.parameters.items():
+            if isinstance(value, Ref) and value.step == step_id:
+                raise RepacError(f"{plan.source}: step {step_id!r} was interrupted after its blackboard changes "
+                                 f"were written but before its results were recorded, and step {later.id!r} "
+                                 f"needs {value} ({name}): cannot continue")
