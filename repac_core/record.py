@@ -100,6 +100,17 @@ def _fallback(value: Any) -> Any:
     return repr(value)
 
 
+def process_alive(pid: int) -> bool:
+    """Whether process ``pid`` still runs (a recorded task of a live process is not a crash)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's process
+        return True
+    return True
+
+
 def plan_digest(source: str) -> str:
     """SHA-256 of a plan file's bytes ("" when the plan came from no file): resume checks it."""
     try:
@@ -213,13 +224,18 @@ class Recorder:
             return []
         now = time.time()
         with self._lock:
-            rows = [(_EVENT, event) for event in self.pending]
-            del self.pending[:]
+            rows = [(_EVENT, event) for event in self._take()]
         for kind, object_id, object_type, text in changes:
             data = None if kind == "removed" else f'{{"type":{json.dumps(object_type)},"parameters":{text}}}'
-            rows.append((_EVENT, (task, now, "board", object_id, str(kind.value if hasattr(kind, "value") else kind),
-                                  data)))
+            rows.append((_EVENT, (task, now, "board", object_id, str(getattr(kind, "value", kind)), data)))
         return rows
+
+    def _take(self) -> list[tuple[Any, ...]]:
+        """The pending batch, emptied in place (the task controller holds the list); an event
+        appended meanwhile by another thread stays for the next batch."""
+        batch = self.pending[:]
+        del self.pending[:len(batch)]
+        return batch
 
     def board_changed(self, changes: Iterable[Any]) -> None:
         """A blackboard transaction (a blackboard subscriber): one row per changed object."""
@@ -303,8 +319,7 @@ class Recorder:
     def _write_pending(self) -> None:
         if not self.pending:
             return
-        batch = self.pending[:]
-        del self.pending[:]  # the same list: the task controller holds it
+        batch = self._take()
         try:
             self._db.execute("BEGIN")
             self._db.executemany(_EVENT, batch)

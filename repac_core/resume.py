@@ -27,7 +27,7 @@ from typing import Any
 
 from .errors import RepacError
 from .plan import ActionPlan, Ref
-from .record import EventRecord, TaskRecord, plan_digest, read_task, read_tasks
+from .record import EventRecord, TaskRecord, plan_digest, process_alive, read_task, read_tasks
 
 
 @dataclass
@@ -40,16 +40,6 @@ class ResumePoint:
     note: str = ""
 
 
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
 def find_resume_point(record: Path, plan: ActionPlan) -> ResumePoint:
     """The point to resume ``plan`` from, or a :class:`RepacError` saying why there is none."""
     source = str(Path(plan.source).resolve())
@@ -60,7 +50,7 @@ def find_resume_point(record: Path, plan: ActionPlan) -> ResumePoint:
     if not last.unfinished:
         raise RepacError(f"{record}: task {last.id} of plan {plan.source} ended {last.status}: nothing to resume "
                          "(run it again without --resume)")
-    if last.pid != os.getpid() and _alive(last.pid):
+    if last.pid != os.getpid() and process_alive(last.pid):
         raise RepacError(f"{record}: task {last.id} of plan {plan.source} is still running in process {last.pid}")
     if plan_digest(plan.source) != last.plan_sha256:
         raise RepacError(f"{plan.source}: the plan file changed since task {last.id} ran; not resuming "

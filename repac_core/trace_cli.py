@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import time
 from pathlib import Path
@@ -54,20 +53,12 @@ def _when(seconds: float) -> str:
     return time.strftime("%Y-%m-%d %H:%M:%S", time.localtime(seconds)) + f".{int(seconds % 1 * 1000):03d}"
 
 
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
 def task_line(task: Any) -> str:
     """One line: number, plan, outcome, and for a task that never ended whether its process is gone."""
+    from .record import process_alive
+
     if task.unfinished:
-        state = (f"unfinished, process {task.pid} still running" if _alive(task.pid)
+        state = (f"unfinished, process {task.pid} still running" if process_alive(task.pid)
                  else f"unfinished: process {task.pid} ended without finishing it")
         outcome = f"{task.status} ({state})"
     else:
