@@ -20,6 +20,7 @@ from .demos import add_demo_command, chosen_app, collect_demos
 from .errors import RepacError
 from .plan_cli import add_plan_command
 from .plugins import call_each
+from .trace_cli import add_trace_commands
 
 if TYPE_CHECKING:  # building the parser imports no handler's modules: each imports its own when called
     from .app import Application
@@ -145,7 +146,12 @@ def _run_plan(manager: SkillsManager, args: argparse.Namespace) -> int:
         if args.check:
             return _check_plan(app, plan)
         app.tasks.on_progress = _StepPrinter()
-        task = app.run(plan)
+        if args.resume:
+            from .trace_cli import resume_plan
+
+            task = resume_plan(app, plan)
+        else:
+            task = app.run(plan)
     finally:
         app.close()
     if task.status is TaskStatus.DONE:
@@ -365,6 +371,7 @@ def build_parser(manager: SkillsManager, argv: Sequence[str] = ()) -> argparse.A
     run.add_argument("--config", help="application configuration (default: $REPAC_CONFIG, else ./repac.toml if present)")
     run.add_argument("--check", "--dry-run", action="store_true",
                      help="check the plan and ask the robot about every pose (reachable?); move nothing")
+    run.add_argument("--resume", action="store_true", help="go on with the plan's task a crash left unfinished")
     run.set_defaults(handler=_run)
 
     mission = commands.add_parser("mission", help="plan and run a mission (stage 3)")
@@ -379,6 +386,7 @@ def build_parser(manager: SkillsManager, argv: Sequence[str] = ()) -> argparse.A
     add_plan_command(commands)
     _add_market_commands(commands)
     add_board_commands(commands)
+    add_trace_commands(commands)
 
     def register(name: str, help: str, configure: Callable[[argparse.ArgumentParser], Any],
                  handler: Handler) -> None:
@@ -408,7 +416,7 @@ def _command(words: Sequence[str]) -> tuple[str, ...]:
 #: Commands that never use the installed plugins, so they load none: browsing the catalogue
 #: never imports or runs skill code, and publishing or scaffolding skips the load (about 1 s).
 _NO_PLUGINS = {("market", "search"), ("market", "show"), ("market", "list"), ("market", "serve"),
-               ("market", "publish"), ("skill", "new")}
+               ("market", "publish"), ("skill", "new"), ("trace", "list"), ("trace", "show")}
 
 
 def _version() -> str:

@@ -12,6 +12,9 @@
     [components.blackboard]   # stage 2 and 3 only; each table goes to the component's factory
     path = "repac-state.sqlite"
 
+    [record]                  # the execution record (repac_core.record)
+    path = "repac-record.sqlite"
+
     [watchdog]                # time limits of acting states, in seconds (repac_core.limits)
     stopping = 5.0
 
@@ -47,6 +50,7 @@ STAGE_COMPONENTS: dict[int, frozenset[str]] = {
 DEFAULT_FILE = "repac.toml"
 #: The environment variable naming the default configuration file.
 CONFIG_ENV = "REPAC_CONFIG"
+_SECTIONS = ("application", "robot", "components", "record", "watchdog")
 
 
 @dataclass(frozen=True)
@@ -116,6 +120,9 @@ KEYS: tuple[Key, ...] = (
     Key("watchdog.skills", "table", {}, "per skill name, a table of the same state keys: "
         "`[watchdog.skills.move_linear]` `execute = 30.0`; it wins over the skill's own `time_limits`, "
         "which win over the keys above"),
+    Key("record.path", "str", None, "the SQLite file of the execution record (`repac trace`); by default "
+        "the blackboard's file at stage 2 and 3, and no record at stage 1"),
+    Key("record.enabled", "bool", True, "`false` keeps no execution record (and `--resume` cannot work)"),
 )
 
 
@@ -134,6 +141,8 @@ class AppConfig:
     components: dict[str, dict[str, Any]] = field(default_factory=dict)
     source: str = "<defaults>"
     watchdog: WatchdogConfig = field(default_factory=WatchdogConfig)
+    record_path: str | None = None
+    record_enabled: bool = True
 
 
 def default_config_file() -> Path | None:
@@ -189,8 +198,8 @@ def parse_config(data: dict[str, Any], source: str = "<config>") -> AppConfig:
         return ConfigError(source, key, problem)
 
     for key in data:
-        if key not in ("application", "robot", "components", "watchdog"):
-            raise fail(key, "unknown section (sections: application, robot, components, watchdog)")
+        if key not in _SECTIONS:
+            raise fail(key, f"unknown section (sections: {', '.join(_SECTIONS)})")
     app = _table(data, "application", fail)
     known = section_keys("application")
     for key in app:
@@ -219,8 +228,23 @@ def parse_config(data: dict[str, Any], source: str = "<config>") -> AppConfig:
     for component in sorted(allowed - set(components)):
         raise fail(f"components.{component}", f"missing: stage {stage} needs it")
     watchdog = parse_watchdog(data.get("watchdog", {}), fail)
+    record_path, record_enabled = _record(_table(data, "record", fail), fail)
     return AppConfig(name, stage, robot_name, robot, {k: dict(v) for k, v in components.items()}, source,
-                     watchdog)
+                     watchdog, record_path, record_enabled)
+
+
+def _record(table: dict[str, Any], fail: Any) -> tuple[str | None, bool]:
+    """The ``[record]`` keys: where the execution record goes, and whether there is one."""
+    known = section_keys("record")
+    for key in table:
+        if key not in known:
+            raise fail(f"record.{key}", f"unknown key (keys: {', '.join(known)})")
+    path, enabled = table.get("path"), table.get("enabled", True)
+    if path is not None and (not isinstance(path, str) or not path):
+        raise fail("record.path", "must be a file path")
+    if not isinstance(enabled, bool):
+        raise fail("record.enabled", f"must be true or false, got {enabled!r}")
+    return path, enabled
 
 
 def _table(data: dict[str, Any], key: str, fail: Any) -> dict[str, Any]:
