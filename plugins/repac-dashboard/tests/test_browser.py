@@ -110,7 +110,9 @@ def test_stage1_in_jupyterlab(lab) -> None:
             page.click("text=Run", timeout=10_000)                   # the menu
             page.click("text=Run All Cells", timeout=10_000)
             # the three products (pace 0), then the last cell starts the tower again, at real time
-            _printed(page, "the kernel is free -- use the buttons above", 240_000)  # the output, not the source
+            page.wait_for_function("() => [...document.querySelectorAll('.jp-OutputArea-output')]"  # the output,
+                                   ".some(e => e.textContent.includes('the kernel is free'))",  # not the source
+                                   timeout=240_000)
             hold = page.locator(".repac-hold button, button.repac-hold").first
             status = page.locator(".repac-task-status").first
             try:
