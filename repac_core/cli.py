@@ -66,6 +66,7 @@ def _skills_list(manager: SkillsManager, args: argparse.Namespace) -> int:
 
 
 def _skills_show(manager: SkillsManager, args: argparse.Namespace) -> int:
+    from .market.text import printable  # an installed description is text from a package, like a catalogue's
     from .showing import format_description
 
     entry = manager.skills.get(args.name)
@@ -74,9 +75,9 @@ def _skills_show(manager: SkillsManager, args: argparse.Namespace) -> int:
         origin = {"distribution": entry.plugin.distribution, "version": entry.plugin.version} if entry else None
         _dump({**description.to_dict(), "from": origin})
         return 0
-    print(format_description(description))
+    print(printable(format_description(description)))
     if entry is not None:
-        print(f"\nFrom: {entry.plugin.distribution} {entry.plugin.version}".rstrip())
+        print(printable(f"\nFrom: {entry.plugin.distribution} {entry.plugin.version}".rstrip()))
     return 0
 
 

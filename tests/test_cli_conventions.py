@@ -143,3 +143,33 @@ def test_mission_plan_only_as_json_from_repac_config_with_paths_relative_to_it(t
     assert result["backend"] == "fast_downward" and "(location-filled slot_0)" in result["problem"]
     assert [step["skill"] for step in result["steps"]] == ["pick_brick", "place_brick"]
     assert result["steps"][0]["parameters"]["brick"] == "brick_0"
+
+
+def test_skills_show_strips_terminal_escapes_from_an_installed_description(tmp_path):
+    """A skill package's description reaches the terminal without its escape sequences (issue 11.7)."""
+    driver = tmp_path / "driver.py"
+    driver.write_text('''import sys
+from repac_core import PrimitiveSkill, SkillDescription, SkillsManager, hookimpl
+from repac_core.cli import main
+
+
+class Loud(PrimitiveSkill):
+    description = SkillDescription(name="loud", description="clears \\x1b[2J the screen \\x1b]8;;http://x\\x07link")
+
+    def on_execute(self):
+        return True
+
+
+@hookimpl
+def repac_register_skills(register):
+    register(Loud)
+
+
+manager = SkillsManager(plugins=[sys.modules[__name__]], installed=False)
+manager.load()
+sys.exit(main(["skills", "show", "loud"], manager=manager))
+''')
+    done = subprocess.run([sys.executable, str(driver)], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert "clears" in done.stdout and "the screen" in done.stdout
+    assert "\x1b" not in done.stdout and "\x07" not in done.stdout
