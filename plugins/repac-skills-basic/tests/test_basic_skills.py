@@ -25,12 +25,16 @@ def test_wait_waits_for_its_duration(manager):
     assert results["waited"] >= 0.05
 
 
-def _step_until(skill, *states: State) -> None:
-    """Drive ``skill`` ourselves, one control cycle at a time, until it is in one of ``states``."""
-    for _ in range(100_000):
+def _step_until(skill, *states: State, limit: float = 60.0) -> None:
+    """Drive ``skill`` ourselves, one control cycle at a time, until it is in one of ``states``.
+
+    Bounded by ``limit`` seconds, not by a count of cycles: a wait is done when its time is up,
+    and a fast machine runs any fixed number of cycles in less time than that."""
+    give_up = time.monotonic() + limit
+    while time.monotonic() < give_up:
         if skill.step() in states:
             return
-    raise AssertionError(f"{skill.name} never reached {states}, still {skill.state}")
+    raise AssertionError(f"{skill.name} never reached {states} in {limit} s, still {skill.state}")
 
 
 def test_time_spent_held_does_not_count_as_waiting(manager):
