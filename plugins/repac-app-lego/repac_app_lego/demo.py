@@ -222,8 +222,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
                              "default: stage 2 starts a new ./repac-state.sqlite, stage 3 a new "
                              "./repac-stage3.sqlite")
     parser.add_argument("--fresh", action="store_true", help="stage 2: start the --state file afresh")
-    parser.add_argument("--data-dir", help="folder with the cell's YAML files "
-                                           "(default: $REPAC_LEGO_DATA, else the nearest domains/lego)")
+    parser.add_argument("--data-dir", help="folder with the cell's YAML files (default: $REPAC_LEGO_DATA, "
+                                           "else the copy of domains/lego this package carries)")
     from .options import add_stage3_run_options
 
     add_stage3_run_options(parser.add_argument_group("stage 3 (a mission planned and executed)"))

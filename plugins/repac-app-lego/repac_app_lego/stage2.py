@@ -352,8 +352,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--product", action="append", metavar="NAME",
                         help="build this customised product (repeatable; default: the next two not built yet)")
     parser.add_argument("--fresh", action="store_true", help="start a new blackboard (the storage full again)")
-    parser.add_argument("--data-dir", help="the cell's data folder (default: $REPAC_LEGO_DATA, else the nearest "
-                                           "domains/lego)")
+    parser.add_argument("--data-dir", help="the cell's data folder (default: $REPAC_LEGO_DATA, else the copy of "
+                                           "domains/lego this package carries)")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -352,8 +352,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--state", metavar="PATH", default=DEFAULT_STATE,
                         help=f"blackboard file (SQLite; default ./{DEFAULT_STATE}, made afresh every run)")
     add_stage3_run_options(parser)
-    parser.add_argument("--data-dir", help="the cell's data folder (default: $REPAC_LEGO_DATA, else the nearest "
-                                           "domains/lego)")
+    parser.add_argument("--data-dir", help="the cell's data folder (default: $REPAC_LEGO_DATA, else the copy of "
+                                           "domains/lego this package carries)")
 
 
 def main(argv: list[str] | None = None) -> int:
