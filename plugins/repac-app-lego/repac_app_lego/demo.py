@@ -19,7 +19,6 @@ against the installed skills' descriptions.
 from __future__ import annotations
 
 import argparse
-import re
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -34,6 +33,7 @@ from repac_core.plan import ActionPlan, load_plan
 from repac_core.task import Progress, TaskStatus
 
 from .data import find_data_folder
+from .viewing import VIEW_FPS, Viewing, finish, pace, watch  # noqa: F401 - demo's names before viewing.py
 
 if TYPE_CHECKING:  # the plan generator imports MuJoCo's maths: loaded when a stage-1 run starts
     from . import products
@@ -41,7 +41,6 @@ if TYPE_CHECKING:  # the plan generator imports MuJoCo's maths: loaded when a st
 POSITION_TOLERANCE = 1.5e-3  # m
 ROTATION_TOLERANCE = 3.0  # deg
 STAGES = (1, 2, 3)
-VIEW_FPS = 25  # frames per simulated second, live and in the replay
 SETTLE = 0.2  # s of simulated time before measuring a product
 
 
@@ -150,59 +149,6 @@ def format_table(rows: Sequence[Placement]) -> str:
     return "\n".join(lines)
 
 
-# -- viewing ------------------------------------------------------------------------------------
-class Viewing:
-    """The meshcat mirror, updated from the cell's control cycles (live: paced to real time)."""
-
-    def __init__(self, cell: Any, live: bool, replay: bool, pace: float | None = None) -> None:
-        from repac_cell_mujoco.viewer import FrameClock, MeshcatMirror
-
-        self.cell, self.live, self.replay = cell, live, replay
-        self.mirror = MeshcatMirror(cell.model, cell.mjdata)
-        self.clock = FrameClock(VIEW_FPS, (1.0 if live else 0.0) if pace is None else pace, cell.time)
-        cell.on_cycle = self._cycle
-
-    @property
-    def url(self) -> str:
-        return self.mirror.server.web_url if self.mirror.server else ""
-
-    def _cycle(self) -> None:
-        now = self.cell.time
-        if not self.clock.due(now):
-            return
-        if self.replay:
-            self.mirror.record(VIEW_FPS)
-        if self.live:
-            self.mirror.update()
-        self.clock.keep_pace(now)
-
-    def save(self, path: Path) -> list[str]:
-        """Write the replay; returns any network URLs found in it (there should be none)."""
-        html = self.mirror.static_html()
-        path.write_text(html, encoding="utf-8")
-        return sorted(set(re.findall(r"""(?:src|href)\s*=\s*["']?(?:https?:)?//[^"'\s>]+""", html)
-                          + re.findall(r"https://[^\s\"'<>)]+", html)))
-
-    def close(self) -> None:
-        self.cell.on_cycle = None
-        self.mirror.close()
-
-
-def pace(cell: Any, factor: float) -> None:
-    """Run ``cell`` at ``factor`` x real time from now on (no view): for watching, and for tests
-    that must land a command while the robot moves."""
-    from repac_cell_mujoco.viewer import FrameClock
-
-    clock = FrameClock(VIEW_FPS, factor, cell.time)
-
-    def cycle() -> None:
-        now = cell.time
-        if clock.due(now):
-            clock.keep_pace(now)
-
-    cell.on_cycle = cycle
-
-
 # -- the command ---------------------------------------------------------------------------------
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--stage", type=int, choices=STAGES, default=None,
@@ -212,10 +158,12 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="with --stage 1 or 2: build only this product (repeatable; default: stage 1 all in "
                              "products.yaml, stage 2 the next two not built yet)")
     parser.add_argument("--view", action="store_true",
-                        help="stage 1: mirror the run live in meshcat (server on 127.0.0.1; paced to real time)")
-    parser.add_argument("--replay", metavar="PATH.html", help="stage 1: save a self-contained HTML replay of the run")
+                        help="mirror the run live in meshcat (server on 127.0.0.1; paced to real time)")
+    parser.add_argument("--replay", metavar="PATH.html",
+                        help="save a self-contained HTML replay of the run (one stage: PATH.html; all three in "
+                             "a row: PATH-stage1.html, PATH-stage2.html, PATH-stage3.html)")
     parser.add_argument("--pace", type=float, metavar="FACTOR", default=None,
-                        help="stage 1: run at FACTOR x real time (default: as fast as the simulation runs, "
+                        help="run at FACTOR x real time (default: as fast as the simulation runs, "
                              "or real time with --view)")
     parser.add_argument("--state", metavar="PATH",
                         help="blackboard file (SQLite) of stage 2 to continue (or of stage 3 with --stage 3); "
@@ -247,9 +195,6 @@ def _run_stages(manager: Any, args: argparse.Namespace, guard: Any) -> int:
         print("repac demo: --product needs --stage 1 or --stage 2 (the products differ between stages)",
               file=sys.stderr)
         return 2
-    if (args.view or args.replay or args.pace is not None) and 1 not in stages:
-        print("repac demo: --view, --replay and --pace watch stage 1 only", file=sys.stderr)
-        return 2
     if args.pace is not None and not args.pace > 0:
         print(f"repac demo: --pace must be a positive factor of real time, got {args.pace:g}", file=sys.stderr)
         return 2
@@ -260,7 +205,7 @@ def _run_stages(manager: Any, args: argparse.Namespace, guard: Any) -> int:
         if len(stages) > 1:
             print(f"\n=== stage {number} ===", flush=True)
         try:
-            status[number] = _STAGE_RUNNERS[number](manager, args)
+            status[number] = _STAGE_RUNNERS[number](manager, _for_stage(args, number, len(stages) > 1))
         except RepacError as error:
             print(f"repac demo: stage {number}: {error}", file=sys.stderr)
             status[number] = 2
@@ -276,12 +221,25 @@ def _run_stages(manager: Any, args: argparse.Namespace, guard: Any) -> int:
     return max(failed) if failed else 0
 
 
+def replay_path(path: str, stage: int) -> str:
+    """The replay file of ``stage`` when all three run in a row: ``run.html`` -> ``run-stage2.html``."""
+    target = Path(path)
+    return str(target.with_name(f"{target.stem}-stage{stage}{target.suffix or '.html'}"))
+
+
+def _for_stage(args: argparse.Namespace, stage: int, several: bool) -> argparse.Namespace:
+    if not (several and args.replay):
+        return args
+    return argparse.Namespace(**{**vars(args), "replay": replay_path(args.replay, stage)})
+
+
 def _stage2(manager: Any, args: argparse.Namespace) -> int:
     from .stage2 import DEFAULT_STATE, run_stage2
 
     state = args.state if args.stage == 2 or args.state else None
     options = argparse.Namespace(state=state or DEFAULT_STATE, fresh=args.fresh or state is None,
-                                 product=args.product if args.stage == 2 else None, data_dir=args.data_dir)
+                                 product=args.product if args.stage == 2 else None, data_dir=args.data_dir,
+                                 view=args.view, replay=args.replay, pace=args.pace)
     return run_stage2(manager, options)
 
 
@@ -303,14 +261,9 @@ def _stage1(manager: Any, args: argparse.Namespace) -> int:
     print(f"stage 1 on the simulated LEGO cell ({stage.data.folder}): {', '.join(stage.plans)}", flush=True)
     cell = manager.make_robot(ROBOT_NAME, {"data_dir": str(stage.data.folder)})
     app = Application(manager=manager, robot=cell)
-    viewing = None
-    if args.view or args.replay:
-        viewing = Viewing(cell, live=args.view, replay=bool(args.replay), pace=args.pace)
-        if args.view:
-            print(f"meshcat: open {viewing.url} (bound to 127.0.0.1)", flush=True)
-    elif args.pace:
-        pace(cell, args.pace)
+    viewing = watch(cell, args)
     wall = time.perf_counter()
+    done = False
     try:
         try:
             rows = run_products(app, cell, stage, lambda c, plan: BrickPrinter(c, plan))
@@ -319,14 +272,10 @@ def _stage1(manager: Any, args: argparse.Namespace) -> int:
                 app.controller.stop()  # brake the arm and end the plan before closing
             raise
         wall = time.perf_counter() - wall
-        if viewing and args.replay:
-            urls = viewing.save(Path(args.replay))
-            print(f"replay saved to {args.replay}" + (f" (WARNING: it references {urls})" if urls
-                                                      else " (self-contained: no network URLs)"))
+        done = True
     finally:
         app.close()
-        if viewing:
-            viewing.close()
+        finish(viewing, args, save=done)
     print()
     print(format_table(rows))
     print(f"simulated {cell.time:.2f} s in {wall:.2f} s wall ({cell.time / wall:.1f}x real time)")

@@ -41,6 +41,7 @@ from . import stage2_products as product_data
 from .checks import check_plans
 from .seeding import add_objects, missing_objects
 from .stage2_products import GRIPPER, Stage2Data, load_data
+from .viewing import finish, watch
 
 ROBOT_NAME = "mujoco_cell"
 DEFAULT_STATE = "repac-state.sqlite"
@@ -289,7 +290,8 @@ def run_stage2(manager: Any, args: argparse.Namespace) -> int:
 
     ``args``: ``state`` (blackboard file, default ``repac-state.sqlite``),
     ``product`` (names, default the next two not built yet), ``fresh`` (start
-    a new blackboard), ``data_dir`` (the cell's data folder).
+    a new blackboard), ``data_dir`` (the cell's data folder); and, to watch it, ``view``,
+    ``replay`` (an HTML file) and ``pace`` (:func:`repac_app_lego.viewing.watch`).
     """
     out = getattr(args, "out", None) or (lambda text: print(text, flush=True))
     state = Path(getattr(args, "state", None) or DEFAULT_STATE)
@@ -319,6 +321,7 @@ def run_stage2(manager: Any, args: argparse.Namespace) -> int:
             print(f"stage 2: {error}\n(nothing moved; the blackboard {state} is unchanged)", file=sys.stderr)
             return 1
         restored = stage.restore_scene()
+        viewing = watch(cell, args, out)  # after the restore: the replay starts from the scene the run starts in
         left = sum(stage.storage_left().values())
         out(f"stage 2 on the simulated LEGO cell: {', '.join(names)}")
         out(f"blackboard {state}: {'continued' if continuing else 'new, seeded from the layout'}; "
@@ -329,10 +332,13 @@ def run_stage2(manager: Any, args: argparse.Namespace) -> int:
                 f"max {max(e[1] for e in earlier) * 1e3:.3f} mm / {max(e[2] for e in earlier):.3f} deg "
                 "from their assembly locations")
         runs = []
-        for plan in plans:
-            runs.append(stage.build(plan))
-            if runs[-1].status != str(TaskStatus.DONE):
-                break
+        try:
+            for plan in plans:
+                runs.append(stage.build(plan))
+                if runs[-1].status != str(TaskStatus.DONE):
+                    break
+        finally:
+            finish(viewing, args, out, save=bool(runs))
         left = stage.storage_left()
     finally:
         app.close()

@@ -45,6 +45,7 @@ from repac_skills_lego.world import SUBTYPES
 from .options import STAGE3_DEFAULTS, add_stage3_run_options
 from .stage2 import ROBOT_NAME, SETTLE, remove_state
 from .stage2_products import GRIPPER, Stage2Data, load_data
+from .viewing import finish, watch
 
 DEFAULT_STATE = "repac-stage3.sqlite"
 STAGE3_FOLDER = "stage3"
@@ -329,11 +330,16 @@ def run_stage3(manager: Any, args: argparse.Namespace,
         out(f"stage 3 on the simulated LEGO cell (seed {seed}): {len(scene.dropped)} brick(s) dropped into the "
             f"working area, {len(scene.prefilled)} of {scene.slots} storage slots filled; "
             f"blackboard {state} (new)")
+        viewing = watch(cell, args, out)
+        ran = False
         try:
             result = run(app, cell, data, scene, out, before_mission)
+            ran = True
         except RepacError as error:
             print(f"stage 3: {error}", file=sys.stderr)
             return 1
+        finally:
+            finish(viewing, args, out, save=ran)
     finally:
         app.close()
     out("")

@@ -114,8 +114,8 @@ def test_demo_rejects_unknown_stages_and_options_of_another_stage(capsys) -> Non
     assert caught.value.code == 2 and "invalid choice: 4" in capsys.readouterr().err
     assert repac_main(["demo", "--product", "tower"]) == 2  # all stages: whose product?
     assert "--product needs --stage 1 or --stage 2" in capsys.readouterr().err
-    assert repac_main(["demo", "--stage", "3", "--view"]) == 2
-    assert "--view, --replay and --pace watch stage 1 only" in capsys.readouterr().err
+    assert repac_main(["demo", "--stage", "3", "--pace", "0"]) == 2  # every stage watches, at a real pace
+    assert "--pace must be a positive factor of real time, got 0" in capsys.readouterr().err
 
 
 def test_demo_assembles_a_product_and_saves_a_self_contained_replay(tmp_path, capsys) -> None:

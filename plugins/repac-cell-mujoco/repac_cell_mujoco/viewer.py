@@ -172,6 +172,25 @@ class MeshcatMirror:
             self.vis["cell"][self._body_path(body)].set_transform(
                 _transform(self.data.xpos[body], self.data.xmat[body]))
 
+    @property
+    def frames(self) -> int:
+        """Frames recorded for the replay so far."""
+        return self._frame
+
+    def body_names(self) -> list[str]:
+        """The names of the bodies that move (each a node ``/cell/<name>`` of the scene)."""
+        return [self._body_path(body) for body in self._moving]
+
+    def show_body(self, name: str, pose: Any = None) -> None:
+        """Draw body ``name`` at ``pose`` (x, y, z, qw, qx, qy, qz), or where ``data`` has it (None):
+        a replay of recorded poses; the next :meth:`update` draws the simulation again."""
+        if pose is None:
+            body = self.model.body(name).id
+            transform = _transform(self.data.xpos[body], self.data.xmat[body])
+        else:
+            transform = _transform(np.asarray(pose[:3], dtype=float), _quat_mat(np.asarray(pose[3:7], dtype=float)))
+        self.vis["cell"][name].set_transform(transform)
+
     def record(self, fps: int = 25) -> None:
         """Add the current poses as the next frame of the replay animation."""
         import meshcat.animation as ma

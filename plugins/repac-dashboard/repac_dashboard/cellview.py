@@ -92,6 +92,18 @@ class CellView:
             self.mirror.update()
             self.frames += 1
 
+    def show_poses(self, poses: dict[str, Any]) -> list[str]:
+        """Draw bodies at given poses (x, y, z, qw, qx, qy, qz; None: where the cell has them), for a
+        replay; returns the names moved to a given pose. The next control cycle's frame draws the cell again."""
+        with self._lock:
+            names = set(self.mirror.body_names())
+            moved = []
+            for name, pose in poses.items():
+                if name in names:
+                    self.mirror.show_body(name, pose)
+                    moved += [name] if pose is not None else []
+            return moved
+
     @property
     def pace(self) -> float:
         """Multiple of real time the view holds the run to (0: as fast as the cell runs)."""
