@@ -145,6 +145,26 @@ _ = cell.run(cell.move_joints(cell.camera_clear, 1.0)); dash.cell_view.update()
 fig, ax = plt.subplots(figsize=(7, 5)); show_frame(cell, ax=ax, title="stage 2: customised products"); plt.show()
 
 # %% [markdown]
+# ## What the record says: a timeline, and a replay
+#
+# Every task is recorded in the blackboard's file (the *execution record*): its steps with their parameters and
+# results, every skill state change, the holds and stops, and the blackboard changes the skills made, with times.
+# The dashboard's **Timeline** tab shows a recorded task (the file alone is enough: a task of a process long gone
+# shows the same). Its player steps through the recorded moments: the step running, the skills' states, the
+# blackboard as it was then, and the bricks at their recorded poses in the 3D view (**Live** shows the cell again).
+# The arm is not in the record: it stays where it is.
+
+# %%
+tl = dash.timeline.select(task.record_id)             # the last product built
+for s in tl.steps:
+    print(f"{s.id:11} {s.skill:15} {s.start - tl.start:6.3f} .. {s.end - tl.start:6.3f} s  {s.status}  {s.results}")
+pick = tl.steps[1]
+dash.timeline.slider.value = tl.frame(pick.end)       # just after the first pick: the brick in the gripper
+brick = pick.parameters["brick"]
+print(f"at {pick.end - tl.start:.3f} s {brick} is", tl.board_at(pick.end)[brick].parameters["location"])
+dash.timeline.widget
+
+# %% [markdown]
 # ## Skill reuse across the stages (Fig. 6 of the paper)
 #
 # Which skills each stage's plans use, with the subordinate skills of the composites: stage 2 reuses the
