@@ -6,7 +6,8 @@ screenshot of the embedded meshcat view, which must show the cell (not a blank
 canvas). A second test shows the cell's 3D view with no meshcat server at all
 (as on a remote kernel, whose 127.0.0.1 the page cannot reach): the scene comes
 over the Jupyter connection, the viewer's scene tree gets the cell's bodies and
-a pose update arrives when the robot moves. Skipped, saying why, when
+a pose update arrives when the robot moves; then the Timeline's player, pressed in
+the page, replays a recorded stage-2 task into that view. Skipped, saying why, when
 /usr/bin/chromium is missing.
 """
 
@@ -196,6 +197,19 @@ print("MOVED " + json.dumps({"body": moved, "from": before[moved].tolist(),
                              "to": cell.mjdata.body(moved).xpos.tolist()}))''',
 ]
 
+REPLAY_CELL = '''import subprocess, sys, tempfile
+from pathlib import Path
+from repac_dashboard import TimelineView
+state = Path(tempfile.mkdtemp(prefix="repac-replay-")) / "stage2.sqlite"   # a stage-2 run in a process of its own
+subprocess.run([sys.executable, "-m", "repac_core.cli", "demo", "--stage", "2", "--fresh", "--state", str(state),
+                "--product", "stairs"], check=True, capture_output=True, env={**os.environ, "MUJOCO_GL": "egl"})
+timeline = TimelineView(state, view)
+tl = timeline.select(1)
+timeline.play.interval = 20                    # the page's player steps through the moments quickly
+brick = tl.steps[0].results["brick"]
+print("REPLAY " + json.dumps({"brick": brick, "moments": len(tl.times), "end": list(tl.poses_at(tl.end)[brick][:3])}))
+timeline.widget'''
+
 NODE = "(name) => document.querySelector('.repac-meshcat-pane').meshcatViewer.scene_tree.find(['meshcat', 'cell', name])"
 
 
@@ -215,7 +229,7 @@ def test_the_3d_view_comes_over_the_kernel_connection_without_any_meshcat_server
     root = tmp_path / "nb"
     root.mkdir()
     cells = [nbformat.v4.new_code_cell(f"DATA = {str(ROOT / 'domains' / 'lego')!r}")]
-    cells += [nbformat.v4.new_code_cell(source) for source in VIEW_CELLS]
+    cells += [nbformat.v4.new_code_cell(source) for source in [*VIEW_CELLS, REPLAY_CELL]]
     book = nbformat.v4.new_notebook(cells=cells)
     book.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
     nbformat.write(book, root / "view.ipynb")
@@ -252,5 +266,19 @@ def test_the_3d_view_comes_over_the_kernel_connection_without_any_meshcat_server
             shot = page.locator(".repac-meshcat-pane").first.screenshot(path=str(SHOTS / "remote_view.png"))
             variance = _canvas_variance(shot)
             assert variance > 8.0, f"the widget's meshcat view looks blank (colour std {variance:.1f})"
+            # the Timeline's player, pressed in the page, replays a recorded stage-2 task: the kernel answers
+            # each moment, and the brick ends where the record says in the page's 3D view
+            replay = json.loads(_printed(page, "REPLAY ", 180_000))
+            page.locator(".repac-timeline .widget-play button").first.click()
+            last = f"moment {replay['moments']} of {replay['moments']}"
+            try:
+                page.wait_for_function(f"() => [...document.querySelectorAll('.repac-replay-moment')]"
+                                       f".some(e => e.textContent.includes({last!r}))", timeout=60_000)
+            except sync_api.TimeoutError:
+                raise AssertionError("the player never reached the last moment: the page shows {!r}".format(
+                    page.locator(".repac-replay-moment").first.text_content())) from None
+            page.wait_for_function(f"""([name, to]) => {{ const m = ({NODE})(name).object.matrix.elements;
+                return [12, 13, 14].every((i, k) => Math.abs(m[i] - to[k]) < 1e-4); }}""",
+                                   arg=[replay["brick"], replay["end"]], timeout=30_000)
         finally:
             browser.close()
