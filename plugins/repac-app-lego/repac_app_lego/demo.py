@@ -33,7 +33,7 @@ from repac_core.plan import ActionPlan, load_plan
 from repac_core.task import Progress, TaskStatus
 
 from .data import find_data_folder
-from .viewing import VIEW_FPS, Viewing, finish, pace, watch  # noqa: F401 - demo's names before viewing.py
+from .viewing import VIEW_FPS, Viewing, add_watch_options, finish, pace, watch  # noqa: F401 - demo's names before viewing.py
 
 if TYPE_CHECKING:  # the plan generator imports MuJoCo's maths: loaded when a stage-1 run starts
     from . import products
@@ -157,14 +157,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--product", action="append", metavar="NAME",
                         help="with --stage 1 or 2: build only this product (repeatable; default: stage 1 all in "
                              "products.yaml, stage 2 the next two not built yet)")
-    parser.add_argument("--view", action="store_true",
-                        help="mirror the run live in meshcat (server on 127.0.0.1; paced to real time)")
-    parser.add_argument("--replay", metavar="PATH.html",
-                        help="save a self-contained HTML replay of the run (one stage: PATH.html; all three in "
-                             "a row: PATH-stage1.html, PATH-stage2.html, PATH-stage3.html)")
-    parser.add_argument("--pace", type=float, metavar="FACTOR", default=None,
-                        help="run at FACTOR x real time (default: as fast as the simulation runs, "
-                             "or real time with --view)")
+    add_watch_options(parser, several=True)
     parser.add_argument("--state", metavar="PATH",
                         help="blackboard file (SQLite) of stage 2 to continue (or of stage 3 with --stage 3); "
                              "default: stage 2 starts a new ./repac-state.sqlite, stage 3 a new "

@@ -41,7 +41,7 @@ from . import stage2_products as product_data
 from .checks import check_plans
 from .seeding import add_objects, missing_objects
 from .stage2_products import GRIPPER, Stage2Data, load_data
-from .viewing import finish, watch
+from .viewing import add_watch_options, finish, watch
 
 ROBOT_NAME = "mujoco_cell"
 DEFAULT_STATE = "repac-state.sqlite"
@@ -358,6 +358,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--product", action="append", metavar="NAME",
                         help="build this customised product (repeatable; default: the next two not built yet)")
     parser.add_argument("--fresh", action="store_true", help="start a new blackboard (the storage full again)")
+    add_watch_options(parser)
     parser.add_argument("--data-dir", help="the cell's data folder (default: $REPAC_LEGO_DATA, else the copy of "
                                            "domains/lego this package carries)")
 

@@ -45,7 +45,7 @@ from repac_skills_lego.world import SUBTYPES
 from .options import STAGE3_DEFAULTS, add_stage3_run_options
 from .stage2 import ROBOT_NAME, SETTLE, remove_state
 from .stage2_products import GRIPPER, Stage2Data, load_data
-from .viewing import finish, watch
+from .viewing import add_watch_options, finish, watch
 
 DEFAULT_STATE = "repac-stage3.sqlite"
 STAGE3_FOLDER = "stage3"
@@ -358,6 +358,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--state", metavar="PATH", default=DEFAULT_STATE,
                         help=f"blackboard file (SQLite; default ./{DEFAULT_STATE}, made afresh every run)")
     add_stage3_run_options(parser)
+    add_watch_options(parser)
     parser.add_argument("--data-dir", help="the cell's data folder (default: $REPAC_LEGO_DATA, else the copy of "
                                            "domains/lego this package carries)")
 

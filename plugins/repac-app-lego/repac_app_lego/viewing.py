@@ -73,6 +73,20 @@ def pace(cell: Any, factor: float) -> None:
     cell.on_cycle = cycle
 
 
+def add_watch_options(parser: Any, several: bool = False) -> None:
+    """``--view``, ``--replay PATH.html`` and ``--pace FACTOR`` (``several``: the command may run
+    the three stages in a row, each writing its own replay)."""
+    parser.add_argument("--view", action="store_true",
+                        help="mirror the run live in meshcat (server on 127.0.0.1; paced to real time)")
+    per_stage = (" (one stage: PATH.html; all three in a row: PATH-stage1.html, PATH-stage2.html, "
+                 "PATH-stage3.html)") if several else ""
+    parser.add_argument("--replay", metavar="PATH.html",
+                        help=f"save a self-contained HTML replay of the run{per_stage}")
+    parser.add_argument("--pace", type=float, metavar="FACTOR", default=None,
+                        help="run at FACTOR x real time (default: as fast as the simulation runs, "
+                             "or real time with --view)")
+
+
 def watch(cell: Any, args: Any, out: Any = print) -> Viewing | None:
     """What ``args`` asks for (``view``, ``replay``, ``pace``; any may be missing) on ``cell``:
     a :class:`Viewing` to :func:`finish` after the run, or None (unwatched, perhaps paced)."""

@@ -95,7 +95,8 @@ class TimelineView:
 
     # -- choosing ----------------------------------------------------------------------------------
     def refresh(self) -> None:
-        """Read the task list again (tasks run since are added; the chosen one stays chosen)."""
+        """Read the task list again (tasks run since are added; the chosen one stays chosen, and is
+        read again if it had not ended)."""
         try:
             tasks = recorded_tasks(self.path)
         except RepacError as error:
@@ -108,6 +109,8 @@ class TimelineView:
             self.choose.value = tasks[0].id
         elif not tasks:
             self.summary.value = f"<i>{html.escape(str(self.path))}: no tasks recorded yet</i>"
+        elif self.timeline is not None and self.timeline.task.unfinished:
+            self._chosen(self.choose.value)
 
     def select(self, task_id: int) -> Timeline:
         """Show task ``task_id`` (its timeline, the replay at its first moment)."""

@@ -280,5 +280,6 @@ def test_the_3d_view_comes_over_the_kernel_connection_without_any_meshcat_server
             page.wait_for_function(f"""([name, to]) => {{ const m = ({NODE})(name).object.matrix.elements;
                 return [12, 13, 14].every((i, k) => Math.abs(m[i] - to[k]) < 1e-4); }}""",
                                    arg=[replay["brick"], replay["end"]], timeout=30_000)
+            page.locator(".repac-timeline").first.screenshot(path=str(SHOTS / "timeline.png"))
         finally:
             browser.close()
