@@ -81,7 +81,15 @@ def jupyterlab(root: Path, tmp_path: Path):
 
 @pytest.fixture
 def lab(tmp_path):
-    with jupyterlab(NOTEBOOKS, tmp_path) as served:
+    """JupyterLab on a copy of the stage-1 notebook, ``domains`` linked beside it as in the checkout:
+    the lab autosaves the notebooks it runs, and must never write into the checkout."""
+    import shutil
+
+    repo = tmp_path / "repo"
+    (repo / "notebooks").mkdir(parents=True)
+    (repo / "domains").symlink_to(ROOT / "domains", target_is_directory=True)
+    shutil.copy2(NOTEBOOKS / "01_stage1_predefined_products.ipynb", repo / "notebooks")
+    with jupyterlab(repo / "notebooks", tmp_path) as served:
         yield served
 
 
@@ -113,7 +121,7 @@ def test_stage1_in_jupyterlab(lab) -> None:
             # the three products (pace 0), then the last cell starts the tower again, at real time
             page.wait_for_function("() => [...document.querySelectorAll('.jp-OutputArea-output')]"  # the output,
                                    ".some(e => e.textContent.includes('the kernel is free'))",  # not the source
-                                   timeout=240_000)
+                                   timeout=600_000)  # a bound, not a pace: 90 s on a quiet machine
             hold = page.locator(".repac-hold button, button.repac-hold").first
             status = page.locator(".repac-task-status").first
             try:
