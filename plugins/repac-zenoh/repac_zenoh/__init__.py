@@ -2,16 +2,19 @@
 
 - :func:`connect` / :class:`RemoteCell`: a served cell with the task API of a local
   :class:`repac_core.app.Application` (``submit``, ``run``, ``run_mission``, ``hold``...);
-- :class:`Coordinator`: plans on several cells at once, their liveliness watched;
+- :class:`Coordinator`: plans on several cells at once, or one mission over several cells
+  (:mod:`repac_zenoh.multicell`), their liveliness watched;
 - :class:`CellServer`: serves an Application (``repac serve`` builds one);
 - :func:`session_config`: zenoh configuration with repac's safe defaults (loopback, no multicast).
 """
 
 from .client import RemoteCell, RemoteMissionReport, RemoteTask, connect
 from .coordinator import CellOutcome, Coordinator
+from .multicell import MultiCellOutcome, MultiCellPlan
 from .errors import CellLost, CellNotFound, PayloadError, RemoteError
 from .server import CellServer
 from .zconfig import DEFAULT_ENDPOINT, session_config
 
-__all__ = ["DEFAULT_ENDPOINT", "CellLost", "CellOutcome", "Coordinator", "CellNotFound", "CellServer", "PayloadError", "RemoteCell",
+__all__ = ["DEFAULT_ENDPOINT", "CellLost", "CellOutcome", "Coordinator", "CellNotFound", "CellServer", "MultiCellOutcome",
+           "MultiCellPlan", "PayloadError", "RemoteCell",
            "RemoteError", "RemoteMissionReport", "RemoteTask", "connect", "session_config"]

@@ -181,6 +181,21 @@ class RemoteCell:
     def tasks(self) -> dict[str, Any]:
         return self._get("tasks")
 
+    def query(self, what: str, payload: Mapping[str, Any] | None = None) -> Any:
+        """Any query of the cell by its last key segment, e.g. an application's own (``check``)."""
+        return self._get(what, dict(payload) if payload is not None else None)
+
+    def planning(self, mission: Any = None) -> dict[str, Any]:
+        """The cell's planning state (domain text, objects, atoms); with a mission, its grounded goal."""
+        if mission is None:
+            return self._get("planning")
+        data, _ = mission_data(mission)
+        return self._get("planning", {"mission": data})
+
+    def clock(self) -> float | None:
+        """The robot's simulated time in seconds (None if its robot keeps none)."""
+        return self._get("clock")["time"]
+
     # -- tasks -----------------------------------------------------------------------------
     def _task(self, task_id: int) -> RemoteTask:
         with self._lock:

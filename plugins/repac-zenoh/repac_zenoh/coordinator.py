@@ -1,4 +1,5 @@
-"""Several served cells at once: plans started on each, run concurrently, liveliness watched.
+"""Several served cells at once: plans started on each, or one mission planned over all of them,
+run concurrently, liveliness watched.
 
 The coordinator owns no robot: each cell runs its own plan on its own controller and
 blackboard. When a cell's liveliness token goes away, the coordinator says so at once
@@ -15,6 +16,7 @@ from typing import Any
 from repac_core.task import TaskStatus
 
 from .client import RemoteCell, RemoteTask
+from .multicell import MultiCellOutcome, MultiCellPlan, plan_mission, run_planned
 
 
 @dataclass(frozen=True)
@@ -81,3 +83,16 @@ class Coordinator:
     def run(self, plans: Mapping[str, Any], timeout: float | None = None) -> dict[str, CellOutcome]:
         """Start every cell's plan, then wait for all of them (they run concurrently)."""
         return self.wait(self.start(plans), timeout)
+
+    def plan_mission(self, mission: Any, manager: Any, **options: Any) -> MultiCellPlan:
+        """Plan one mission over every cell (:func:`repac_zenoh.multicell.plan_mission`): each cell
+        a PDDL object, each action on the cell owning its objects; ``manager`` has the backends."""
+        return plan_mission(self.cells, mission, manager, **options)
+
+    def run_mission(self, mission: Any, manager: Any, **options: Any) -> MultiCellOutcome:
+        """Plan ``mission`` over every cell, then run it, the cells' steps concurrently; a cell lost
+        meanwhile is announced through ``on_event`` and its steps (and those after them) not run."""
+        plan = self.plan_mission(mission, manager, **options)
+        self.on_event(f"planned {len(plan.steps)} step(s) over {len(self.cells)} cell(s) by {plan.backend} "
+                      f"in {plan.seconds:.3f} s")
+        return run_planned(self.cells, plan, self.on_event, announce_losses=False)

@@ -22,6 +22,8 @@ QUERIES = {
     "submit": "queue a plan ({\"plan\": PLAN}) or run a mission ({\"mission\": MISSION, \"backend\": NAME})",
     "command": "hold, unhold, stop or abort: {\"command\": NAME, \"task\": ID (default: the running task)}",
     "mission": "one mission's state: payload {\"mission\": ID}",
+    "planning": "the planning state (stage 3): domain text, objects, atoms; with {\"mission\": M} its goal",
+    "clock": "the robot's clock: {\"time\": simulated s or null, \"wall\": s}",
 }
 
 #: publications: last key segment -> what is published

@@ -17,7 +17,8 @@ from __future__ import annotations
 import itertools
 import threading
 from collections import Counter
-from collections.abc import Callable
+import time
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import zenoh
@@ -33,10 +34,23 @@ from .zconfig import open_session
 COMMANDS = ("hold", "unhold", "stop", "abort")
 
 
+class _AnyFields(dict):
+    """The fields of an application's own query: any name, any JSON value (its handler checks them)."""
+
+    def __contains__(self, name: object) -> bool:
+        return True
+
+    def __getitem__(self, name: str) -> type:
+        return object
+
+
 class CellServer:
     """Serves ``app`` as cell ``name``; the liveliness token is declared last (ready when visible)."""
 
-    def __init__(self, app: Application, name: str, config: zenoh.Config) -> None:
+    def __init__(self, app: Application, name: str, config: zenoh.Config,
+                 queries: Mapping[str, Callable[[dict[str, Any]], Any]] | None = None) -> None:
+        """``queries``: an application's own queryables, last key segment -> ``handle(request)``
+        (the request a JSON object, the reply plain data; errors become error replies)."""
         self.app, self.name = app, keys.check_name(name)
         self.counts: Counter[str] = Counter()
         self._missions: dict[int, dict[str, Any]] = {}
@@ -49,8 +63,12 @@ class CellServer:
         handlers: dict[str, Callable[[str, bytes | None], Any]] = {
             "skills": self._skills, "config": self._config, "blackboard": self._blackboard,
             "tasks": self._tasks, "task": self._task, "submit": self._submit, "command": self._command,
-            "mission": self._mission,
+            "mission": self._mission, "planning": self._planning, "clock": self._clock,
         }
+        for what, handle in (queries or {}).items():
+            if what in handlers or what == "event":
+                raise RepacError(f"cell {name!r}: query {what!r} is one of the cell's own")
+            handlers[what] = self._extra(handle)
         self._queryables = [self.session.declare_queryable(keys.query(name, what), self._handler(what, handle))
                             for what, handle in handlers.items()]
         self._attach()
@@ -206,6 +224,34 @@ class CellServer:
         if record is None:
             raise PayloadError(key, "mission", f"no mission {data['mission']} on cell {self.name!r}")
         return record
+
+    def _planning(self, key: str, payload: bytes | None) -> Any:
+        """What a coordinator needs to plan over several cells: this cell's domain, its planning
+        objects and atoms, and (given a mission) the mission's goal checked and grounded here."""
+        data = request(key, payload, {"mission": dict})
+        planner = self.app.planner  # a clear ConfigError below stage 3
+        kb = planner.kb
+        reply: dict[str, Any] = {"domain": kb.domain.text, "source": kb.domain.source, "objects": kb.objects,
+                                 "atoms": sorted(kb.atoms),
+                                 "actions": {name: {"skill": b.skill, "parameters": dict(b.parameters),
+                                                    "values": dict(b.values)} for name, b in planner.actions.items()}}
+        if "mission" in data:
+            mission = planner.parse_mission(data["mission"], f"<mission sent to cell {self.name}>")
+            reply["goal"] = [str(part) for part in mission.conjuncts]
+            reply["mission"] = mission.name
+        return reply
+
+    def _clock(self, key: str, payload: bytes | None) -> Any:
+        """The robot's simulated time (None for a robot without one) and the wall clock."""
+        request(key, payload, {})
+        robot_time = getattr(self.app.robot, "time", None)
+        return {"time": float(robot_time) if isinstance(robot_time, int | float) else None, "wall": time.time()}
+
+    def _extra(self, handle: Callable[[dict[str, Any]], Any]) -> Callable[[str, bytes | None], Any]:
+        def on_request(key: str, payload: bytes | None) -> Any:
+            data = request(key, payload, _AnyFields())
+            return handle(data)
+        return on_request
 
     def close(self) -> None:
         """Withdraw the liveliness token first (clients see the cell leave), then close the session."""

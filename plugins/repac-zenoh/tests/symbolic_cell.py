@@ -1,8 +1,10 @@
-"""A stage-3 cell with no robot, served in its own process: ``python symbolic_cell.py PORT NAME BOARD``.
+"""A stage-3 cell with no robot, served in its own process: ``python symbolic_cell.py PORT NAME BOARD [BLOCK]``.
 
 Its pick and place skills move nothing (the knowledge base applies their effects to
 the blackboard), so a mission is planned by the real Fast Downward and run for real,
-and every commit shows on the cell's blackboard publications.
+and every commit shows on the cell's blackboard publications. With ``BLOCK`` = N, the
+N-th pick never ends (until the task is stopped, or the process killed): a cell that is
+certainly in the middle of a step when a test kills it.
 """
 
 from __future__ import annotations
@@ -28,6 +30,16 @@ class PickBrick(PrimitiveSkill):
         preconditions=("(brick-at ?brick ?location)", "(gripper-free ?gripper)"),
         effects=("(brick-in-gripper ?brick ?gripper)", "(not (brick-at ?brick ?location))",
                  "(not (gripper-free ?gripper))"))
+    block_at = 0  # the pick (counted from 1) that never ends; 0: none
+    picks = 0
+
+    def on_starting(self) -> bool | None:
+        type(self).picks += 1
+        self.blocked = type(self).picks == self.block_at
+        return super().on_starting()
+
+    def on_execute(self) -> bool | None:
+        return False if self.blocked else super().on_execute()
 
 
 class PlaceBrick(PrimitiveSkill):
@@ -48,7 +60,8 @@ def plugin() -> types.ModuleType:
     return module
 
 
-def main(port: int, name: str, board_path: str) -> None:
+def main(port: int, name: str, board_path: str, block_at: int = 0) -> None:
+    PickBrick.block_at = block_at
     manager = SkillsManager([plugin()], installed=False)
     manager.load()
     config = parse_config({"application": {"name": name, "stage": 3}, "components": {
@@ -76,4 +89,4 @@ def main(port: int, name: str, board_path: str) -> None:
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]), sys.argv[2], sys.argv[3])
+    main(int(sys.argv[1]), sys.argv[2], sys.argv[3], int(sys.argv[4]) if len(sys.argv) > 4 else 0)
