@@ -227,6 +227,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
     from .options import add_stage3_run_options
 
     add_stage3_run_options(parser.add_argument_group("stage 3 (a mission planned and executed)"))
+    cells = parser.add_argument_group("several cells (one mission over N served cells, repac-zenoh)")
+    cells.add_argument("--cells", type=int, metavar="N", default=None,
+                       help="run the stage-3 refill as ONE mission over N simulated cells, each served by its own "
+                            "process on loopback, their steps side by side; judged in every simulation, makespan "
+                            "printed next to the same steps one after the other (needs repac-zenoh)")
+    cells.add_argument("--refill", type=int, metavar="K", default=2,
+                       help="with --cells: storage slots each cell refills (default 2; seeds --seed, --seed + 1...)")
 
 
 def handler(manager: Any, args: argparse.Namespace) -> int:
@@ -237,6 +244,8 @@ def handler(manager: Any, args: argparse.Namespace) -> int:
     """
     from repac_core.interrupts import StopOnSignals
 
+    if getattr(args, "cells", None) is not None:
+        return _cells(manager, args)
     with StopOnSignals("repac demo") as guard:
         return guard.exit_code(_run_stages(manager, args, guard))
 
@@ -274,6 +283,16 @@ def _run_stages(manager: Any, args: argparse.Namespace, guard: Any) -> int:
                                for n, code in status.items()), flush=True)
     failed = [code for code in status.values() if code]
     return max(failed) if failed else 0
+
+
+def _cells(manager: Any, args: argparse.Namespace) -> int:
+    try:
+        from . import cells_demo
+    except ImportError as error:  # repac-zenoh is an extra of this application
+        print(f"repac demo: --cells needs repac-zenoh (pip install 'repac-app-lego[cells]'): {error}",
+              file=sys.stderr)
+        return 2
+    return cells_demo.handler(manager, args)
 
 
 def _stage2(manager: Any, args: argparse.Namespace) -> int:
