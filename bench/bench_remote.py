@@ -15,6 +15,13 @@ each remote figure has its baseline between the same two processes, in this run:
    >= 10,000 per second, none lost.
 4. kill -9 of the cell: time until the client's liveliness subscriber reports it lost
    (target <= 2 s), for information.
+5. two cells vs one on the two-storage refill: two served LEGO cells (processes of
+   their own, unpaced MuJoCo, 2 storage slots each to refill) run ONE refill mission
+   planned over both, their steps side by side; baseline: two fresh cells with the same
+   scenes run the same mission with every step waiting for the one before (one cell
+   doing both jobs). Makespan in simulated time (each cell runs as fast as it computes,
+   so wall time measures the machine more than the schedule; printed too).
+   Target: ratio <= 0.6; both runs judged in both simulations.
 
 Run: ``MUJOCO_GL=egl .venv/bin/python bench/bench_remote.py``
 """
@@ -143,6 +150,35 @@ def loss_latency(cell, proc) -> float:
     return time.perf_counter() - start
 
 
+def two_cells(refill: int = 2) -> bool:
+    """Item 5: the same refill mission, concurrently over two cells and one step at a time."""
+    import tempfile
+    from pathlib import Path
+
+    from repac_app_lego.cells_demo import run_mission, served_cells
+
+    from repac_core import SkillsManager
+
+    manager = SkillsManager()
+    manager.load()
+    runs = {}
+    for mode in ("two cells", "one at a time"):
+        folder = Path(tempfile.mkdtemp(prefix="repac-bench-cells-"))
+        with served_cells(2, 0, refill, folder) as processes:
+            runs[mode] = run_mission(manager, processes, sequential=mode == "one at a time",
+                                     workdir=folder / "plan", out=lambda text: None)
+    both, one = runs["two cells"], runs["one at a time"]
+    judged = all(r.ok for r in runs.values())
+    ratio = both.outcome.makespan() / one.outcome.makespan()
+    print(f"two cells vs one on the two-storage refill ({refill} slots per cell, "
+          f"{len(both.outcome.plan.steps)} steps): makespan {both.outcome.makespan():.2f} s vs "
+          f"{one.outcome.makespan():.2f} s simulated, ratio {ratio:.2f} (wall {both.outcome.wall:.2f} s vs "
+          f"{one.outcome.wall:.2f} s, ratio {both.outcome.wall / one.outcome.wall:.2f}); both simulations "
+          f"judged: {'every slot filled' if judged else 'FAILED'}")
+    print(verdict(ratio <= 0.6 and judged, "makespan ratio <= 0.6"))
+    return ratio <= 0.6 and judged
+
+
 def main() -> int:
     from repac_zenoh import connect
 
@@ -177,7 +213,7 @@ def main() -> int:
     proc.stdin.close()
     proc.wait(30)
     proc.stdout.close()
-    print("makespan of two cells vs one: not measured (two-cell missions are not built yet)")
+    ok &= two_cells()
     return 0 if ok else 1
 
 
