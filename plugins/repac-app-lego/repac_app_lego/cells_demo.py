@@ -91,6 +91,8 @@ class CellProcess:
         """SIGTERM, then wait; SIGKILL if it does not end."""
         if self.proc.poll() is None:
             self.proc.terminate()
+            with contextlib.suppress(ProcessLookupError):
+                self.proc.send_signal(signal.SIGCONT)  # a stopped process (Ctrl-Z) gets its SIGTERM too
             try:
                 self.proc.wait(STOP_TIMEOUT)
             except subprocess.TimeoutExpired:
@@ -101,14 +103,17 @@ class CellProcess:
 
 @contextlib.contextmanager
 def served_cells(count: int, seed: int, refill: int, folder: Path, data_dir: str | None = None,
-                 ) -> Iterator[list[CellProcess]]:
-    """``count`` served cells ``cell1``... (seeds ``seed``, ``seed + 1``...), all stopped at the end."""
+                 on_started: Callable[[list[CellProcess]], None] | None = None) -> Iterator[list[CellProcess]]:
+    """``count`` served cells ``cell1``... (seeds ``seed``, ``seed + 1``...), all stopped at the end;
+    ``on_started`` hears of the processes as soon as they exist (before they are ready)."""
     started: list[CellProcess] = []
     try:
         for i in range(1, count + 1):
             where = folder / f"cell{i}"
             where.mkdir(parents=True, exist_ok=True)
             started.append(CellProcess(f"cell{i}", where, seed + i - 1, refill, data_dir))
+        if on_started is not None:
+            on_started(started)
         for process in started:
             process.wait_ready(START_TIMEOUT)
         yield started
@@ -190,9 +195,12 @@ def handler(manager: Any, args: argparse.Namespace) -> int:
     try:
         print(f"starting {args.cells} served cell(s) on loopback, {args.refill} storage slot(s) to refill each "
               f"(seeds {args.seed}..{args.seed + args.cells - 1}; files in {folder})", flush=True)
-        with served_cells(args.cells, args.seed, args.refill, folder, args.data_dir) as processes:
-            print(f"  {', '.join(f'{p.name} on {p.endpoint} (pid {p.proc.pid})' for p in processes)} "
-                  f"ready after {time.perf_counter() - started:.1f} s", flush=True)
+        def announce(processes: list[CellProcess]) -> None:
+            print(f"  started {', '.join(f'{p.name} on {p.endpoint} (pid {p.proc.pid})' for p in processes)}",
+                  flush=True)
+        with served_cells(args.cells, args.seed, args.refill, folder, args.data_dir, announce) as processes:
+            print(f"  every cell ready after {time.perf_counter() - started:.1f} s (scene set, survey run)",
+                  flush=True)
             result = run_mission(manager, processes, workdir=Path(args.plans) if args.plans else folder / "plan",
                                  data_dir=args.data_dir, out=lambda text: print(text, flush=True))
             report(result, lambda text: print(text, flush=True))

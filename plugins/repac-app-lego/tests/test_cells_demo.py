@@ -1,0 +1,88 @@
+"""``repac demo --cells 2`` in real processes: two served LEGO cells (MuJoCo each, zenoh on
+loopback), one refill mission planned over both by Fast Downward, judged in both simulations;
+the cell processes end with the demo, on success and on Ctrl-C / SIGTERM."""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import threading
+
+import pytest
+
+pytest.importorskip("repac_zenoh")
+
+ARGV = [sys.executable, "-m", "repac_core.cli", "demo", "--cells", "2", "--refill", "2"]
+ENV = {**os.environ, "MUJOCO_GL": "egl", "PYTHONUNBUFFERED": "1"}
+
+
+def _gone(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    return False
+
+
+def _pids(output: str) -> list[int]:
+    started = next(line for line in output.splitlines() if "started cell1" in line)
+    return [int(p) for p in re.findall(r"pid (\d+)", started)]
+
+
+def test_two_cells_refill_both_storages_in_one_mission(tmp_path):
+    done = subprocess.run(ARGV, cwd=tmp_path, env=ENV, capture_output=True, text=True, timeout=900)
+    out = done.stdout
+    assert done.returncode == 0, out + done.stderr
+    assert "8 step(s) planned by fast_downward" in out
+    assert "mission achieved on 2 cell(s)" in out
+    assert out.count("8/8 slots hold one brick of their type") == 2  # judged in each cell's own simulation
+    assert re.search(r"\(pick_brick cell1\.\S+ cell1\.table cell1\.gripper\) on cell1", out)
+    assert re.search(r"\(place_brick cell2\.\S+ cell2\.storage_\S+ cell2\.gripper\) on cell2", out)
+    concurrent, sequential, ratio = map(float, re.search(
+        r"makespan: ([\d.]+) s simulated on 2 cells side by side; .*: ([\d.]+) s; ratio ([\d.]+)", out).groups())
+    assert concurrent < sequential and ratio == pytest.approx(concurrent / sequential, abs=0.01)
+    assert "cells: PASS" in out
+    assert all(_gone(pid) for pid in _pids(out))
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_an_interrupted_demo_stops_every_cell_process(tmp_path, signum):
+    popen = subprocess.Popen(ARGV, cwd=tmp_path, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True)
+    lines: list[str] = []
+    started = threading.Event()
+
+    def read() -> None:
+        for line in popen.stdout:
+            lines.append(line)
+            if "started cell1" in line:
+                started.set()
+        started.set()
+
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    pids: list[int] = []
+    try:
+        assert started.wait(300), "".join(lines)
+        pids = _pids("".join(lines))
+        for pid in pids:  # frozen: the demo is certainly still waiting for them when the signal comes
+            os.kill(pid, signal.SIGSTOP)
+        popen.send_signal(signum)
+        code = popen.wait(300)
+        reader.join(60)
+    finally:
+        if popen.poll() is None:
+            popen.kill()
+            popen.wait(60)
+        for pid in pids:
+            if not _gone(pid):
+                os.kill(pid, signal.SIGKILL)
+    err = popen.stderr.read()
+    popen.stdout.close()
+    popen.stderr.close()
+    assert code == 128 + signum, "".join(lines) + err
+    assert f"{signal.Signals(signum).name}: every cell process stopped" in err
+    assert all(_gone(pid) for pid in pids)
