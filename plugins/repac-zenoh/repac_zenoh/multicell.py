@@ -16,6 +16,7 @@ and after it), from which the simulated makespan follows.
 
 from __future__ import annotations
 
+import re
 import tempfile
 import threading
 import time
@@ -124,21 +125,30 @@ def plan_mission(cells: Mapping[str, RemoteCell], mission: Any, manager: Any, *,
     started = time.perf_counter()
     data, _ = mission_data(mission)
     states = {name: CellState.from_reply(name, cell.planning(data)) for name, cell in cells.items()}
-    task = CombinedTask(states, data.get("name", "mission"))
+    task = CombinedTask(states, re.sub(r"[^A-Za-z0-9_-]", "-", str(data.get("name", "mission"))).strip("-") or "mission")
     name = backend or data.get("backend") or "fast_downward"
-    entry = manager.planners.get(name)
-    if entry is None:
-        raise RemoteError(f"planner backend {name!r} is not installed (installed: "
-                          f"{', '.join(sorted(manager.planners)) or 'none'})")
     folder = Path(workdir) if workdir else Path(tempfile.mkdtemp(prefix="repac-cells-plan-"))
+    planned = solve(task, manager, name, timeout, folder)
+    steps = [StepRun(p, after) for p, after in zip(planned, dependencies(planned, sequential), strict=True)]
+    return MultiCellPlan(task, steps, name, time.perf_counter() - started, folder / "domain.pddl",
+                         folder / "problem.pddl")
+
+
+def solve(task: CombinedTask, manager: Any, backend: str = "fast_downward", timeout: float = 60.0,
+          folder: str | Path | None = None) -> list[PlannedStep]:
+    """Write the combined domain and problem into ``folder`` (``domain.pddl``, ``problem.pddl``),
+    run the registered planner ``backend`` on them, and return the plan as each cell's steps."""
+    entry = manager.planners.get(backend)
+    if entry is None:
+        raise RemoteError(f"planner backend {backend!r} is not installed (installed: "
+                          f"{', '.join(sorted(manager.planners)) or 'none'})")
+    folder = Path(folder) if folder else Path(tempfile.mkdtemp(prefix="repac-cells-plan-"))
     folder.mkdir(parents=True, exist_ok=True)
     domain_file, problem_file = folder / "domain.pddl", folder / "problem.pddl"
     domain_file.write_text(task.domain_text, encoding="utf-8")
     problem_file.write_text(task.problem_text, encoding="utf-8")
     lines = entry.value({}).solve(domain_file, problem_file, timeout)
-    planned = [task.step(i, line) for i, line in enumerate(lines)]
-    steps = [StepRun(p, after) for p, after in zip(planned, dependencies(planned, sequential), strict=True)]
-    return MultiCellPlan(task, steps, name, time.perf_counter() - started, domain_file, problem_file)
+    return [task.step(i, line) for i, line in enumerate(lines)]
 
 
 def run_planned(cells: Mapping[str, RemoteCell], plan: MultiCellPlan,
