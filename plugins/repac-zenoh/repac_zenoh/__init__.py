@@ -10,8 +10,8 @@
 
 from .client import RemoteCell, RemoteMissionReport, RemoteTask, connect
 from .coordinator import CellOutcome, Coordinator
-from .multicell import MultiCellOutcome, MultiCellPlan
 from .errors import CellLost, CellNotFound, PayloadError, RemoteError
+from .multicell import MultiCellOutcome, MultiCellPlan
 from .server import CellServer
 from .zconfig import DEFAULT_ENDPOINT, session_config
 

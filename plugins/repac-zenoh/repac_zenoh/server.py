@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import itertools
 import threading
-from collections import Counter
 import time
+from collections import Counter
 from collections.abc import Callable, Mapping
 from typing import Any
 
