@@ -48,7 +48,9 @@ def test_one_mission_is_planned_over_both_cells_and_run_on_each(serve, symbolic,
         for cell in cells.values():
             cell.close()
     assert outcome.achieved, outcome.summary()
-    assert events[0].startswith("planned 8 step(s) over 2 cell(s) by fast_downward")
+    planned = [e for e in events if e.startswith("planned")]  # "joined" lines may come as well, any time
+    assert len(planned) == 1 and planned[0].startswith("planned 8 step(s) over 2 cell(s) by fast_downward")
+    assert not [e for e in events if "lost" in e]
     assert len(outcome.done("left")) == len(outcome.done("right")) == 4
     assert all(len(t) == 4 and all(str(s) == "done" for _, _, s in t) for t in tasks.values()), tasks
     for served in (left, right):  # each cell filled its own slots with its own bricks
@@ -98,10 +100,8 @@ def test_a_cell_killed_mid_mission_is_reported_and_the_other_finishes(serve, sym
     assert "cell 'left' LOST: 2/4 steps done" in outcome.summary()
     assert len(outcome.done("right")) == 4 and all(str(s) == "done" for _, _, s in right_tasks)
     assert {right_board[b]["location"] for b in ("brick_0", "brick_1")} == {"slot_0", "slot_1"}
-    left_board = board_of(doomed)  # what the killed cell committed before it died: one brick stored
-    assert sorted(left_board[b]["location"] for b in ("brick_0", "brick_1")) in (["gripper", "slot_0"],
-                                                                              ["gripper", "slot_1"],
-                                                                              ["slot_0", "table"],
+    left_board = board_of(doomed)  # what the killed cell committed: one brick stored, the pick it died in none
+    assert sorted(left_board[b]["location"] for b in ("brick_0", "brick_1")) in (["slot_0", "table"],
                                                                               ["slot_1", "table"])
 
 
