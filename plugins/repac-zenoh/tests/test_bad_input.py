@@ -48,6 +48,9 @@ BAD = [
     ("blackboard", b"null", "payload", "must be a JSON object"),
     ("config", b'"text"', "payload", "must be a JSON object"),
     ("tasks", b"1e999999", "payload", "must be a JSON object"),
+    ("planning", b'{"mission": 5}', "mission", "must be an object, got int"),
+    ("planning", b'{"goal": "(done)"}', "goal", "unknown field"),
+    ("clock", b'{"x": 1}', "x", "unknown field"),
 ]
 
 
@@ -86,6 +89,12 @@ def test_a_plan_is_checked_like_a_local_one(raw, cell, plan):
 def test_a_mission_on_a_cell_without_a_planner_names_what_to_configure(raw, cell):
     ok, reply = ask(raw, cell, "submit", b'{"mission": {"goal": "(done)"}}')
     assert not ok and "components.planner" in reply["error"]
+
+
+def test_planning_on_a_cell_without_a_planner_names_what_to_configure_and_its_clock_is_none(raw, cell):
+    ok, reply = ask(raw, cell, "planning", None)
+    assert not ok and "components.planner" in reply["error"]
+    assert ask(raw, cell, "clock", None)[1]["time"] is None  # no robot, no simulated time
 
 
 def test_the_cell_still_runs_plans_after_all_that(client):
