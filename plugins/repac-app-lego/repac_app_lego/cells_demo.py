@@ -1,7 +1,8 @@
 """``repac demo --cells N``: one refill mission over N served LEGO cells, judged in every simulation.
 
-Each cell is a process of its own (:mod:`repac_app_lego.served_cell`: its own MuJoCo cell,
-blackboard and storage, served over zenoh on loopback). The coordinator in this process
+Each cell is a ``repac serve`` process of its own (set up by
+:func:`repac_app_lego.served_cell.prepare`: its own MuJoCo cell, blackboard and storage,
+served over zenoh on loopback). The coordinator in this process
 plans the stage-3 refill mission once over all of them (:mod:`repac_zenoh.multicell`: each
 cell a PDDL object, Fast Downward on the combined problem), runs every action on the cell
 owning its objects -- the cells side by side -- and then asks each cell for its stage-3
@@ -35,6 +36,7 @@ from repac_core.errors import RepacError
 from repac_zenoh import Coordinator, connect
 from repac_zenoh.multicell import run_planned
 
+from .served_cell import cell_config
 from .stage2_products import load_data
 from .stage3 import stage3_files
 
@@ -63,10 +65,13 @@ class CellProcess:
         self.endpoint = f"tcp/127.0.0.1:{_free_port()}"
         self.lines: list[str] = []
         self.ready = threading.Event()
-        args = [sys.executable, "-m", "repac_app_lego.served_cell", "--name", name, "--listen", self.endpoint,
-                "--state", str(folder / f"{name}.sqlite"), "--seed", str(seed), "--refill", str(refill)]
+        config = folder / "repac.toml"
+        config.write_text(cell_config(name, folder, data_dir), encoding="utf-8")
+        args = [sys.executable, "-m", "repac_core", "serve", "--config", str(config), "--name", name,
+                "--listen", self.endpoint, "--prepare", "repac_app_lego.served_cell:prepare",
+                "--prepare-option", f"seed={seed}", "--prepare-option", f"refill={refill}"]
         if data_dir:
-            args += ["--data-dir", str(data_dir)]
+            args += ["--prepare-option", f"data_dir={data_dir}"]
         env = {**os.environ, "PYTHONUNBUFFERED": "1", "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
         self.proc = subprocess.Popen(args, cwd=folder, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                                      stderr=subprocess.STDOUT, text=True, env=env, start_new_session=True,

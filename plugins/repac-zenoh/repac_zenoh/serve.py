@@ -1,13 +1,22 @@
-"""``repac serve``: build the configured application and serve it as one cell until SIGTERM or Ctrl-C."""
+"""``repac serve``: build the configured application and serve it as one cell until SIGTERM or Ctrl-C.
+
+``--prepare MODULE:FUNCTION`` lets an application set its cell up before it is served
+(a simulated scene, a seeded blackboard, a survey run) and add queries of its own:
+``FUNCTION(app, options)`` gets the built Application and the ``--prepare-option
+KEY=VALUE`` pairs (strings), and returns None or ``{query name: handle(request)}``
+(:class:`~repac_zenoh.server.CellServer`'s ``queries``).
+"""
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import importlib
 import os
 import signal
 import sys
 import threading
+from collections.abc import Callable
 from typing import Any
 
 from repac_core import RepacError
@@ -29,6 +38,36 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         "authentication, TLS, endpoints; keys it leaves unset stay loopback-only")
     parser.add_argument("--blackboard", metavar="PATH", help="this cell's blackboard file (overrides "
                         "components.blackboard.path: each served cell needs its own)")
+    parser.add_argument("--prepare", metavar="MODULE:FUNCTION", help="an application's set-up of the cell "
+                        "before it is served: FUNCTION(app, options) may add queries of its own")
+    parser.add_argument("--prepare-option", action="append", default=[], metavar="KEY=VALUE",
+                        help="an option for --prepare's function (repeatable)")
+
+
+def _preparation(args: argparse.Namespace) -> tuple[Callable[..., Any] | None, dict[str, str]]:
+    """--prepare's function and its options, checked before anything is built."""
+    options = {}
+    for item in args.prepare_option:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise RepacError(f"--prepare-option {item!r}: expected KEY=VALUE")
+        options[key] = value
+    if not args.prepare:
+        if options:
+            raise RepacError("--prepare-option needs --prepare MODULE:FUNCTION")
+        return None, options
+    module_name, sep, name = args.prepare.partition(":")
+    if not sep or not module_name or not name:
+        raise RepacError(f"--prepare {args.prepare!r}: expected MODULE:FUNCTION")
+    try:
+        function = getattr(importlib.import_module(module_name), name)
+    except ImportError as error:
+        raise RepacError(f"--prepare {args.prepare!r}: cannot import {module_name!r}: {error}") from error
+    except AttributeError:
+        raise RepacError(f"--prepare {args.prepare!r}: module {module_name!r} has no {name!r}") from None
+    if not callable(function):
+        raise RepacError(f"--prepare {args.prepare!r}: {name!r} is not a function")
+    return function, options
 
 
 def _config(args: argparse.Namespace) -> AppConfig | None:
@@ -52,6 +91,7 @@ def _stop_unfinished(app: Application) -> None:
 
 
 def handler(manager: Any, args: argparse.Namespace) -> int:
+    prepare, options = _preparation(args)
     config = _config(args)
     app = Application(config, manager=manager)
     name = args.name or app.config.name
@@ -62,7 +102,8 @@ def handler(manager: Any, args: argparse.Namespace) -> int:
         signal.signal(sig, lambda *_: stop.set())
     server = None
     try:
-        server = CellServer(app, name, zconfig)
+        queries = prepare(app, options) if prepare is not None else None
+        server = CellServer(app, name, zconfig, queries=queries)
         print(f"cell {name!r} serving on {', '.join(endpoints(zconfig, 'listen'))} (pid {os.getpid()})", flush=True)
         stop.wait()
     finally:

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
 import threading
+from pathlib import Path
 
 import pytest
 from repac_zenoh import CellNotFound, RemoteError, connect
@@ -106,3 +109,42 @@ def test_each_served_cell_gets_its_own_blackboard_file(serve):
             assert client.config["components"]["blackboard"]["path"] == f"{served.name}.sqlite"
             assert client.run(PLAN, timeout=60).status is TaskStatus.DONE
     assert (first.folder / "first.sqlite").is_file() and (first.folder / "second.sqlite").is_file()
+
+
+
+REPAC = str(Path(sys.executable).with_name("repac"))
+BOARD = '[application]\nname = "basic"\nstage = 2\n[components.blackboard]\npath = "board.sqlite"\n'
+
+
+def test_prepare_sets_the_cell_up_and_adds_its_own_query(serve, tmp_path):
+    here = str(Path(__file__).parent)  # prepared_cell.py: on the serving process's path
+    folder = tmp_path / "prep"
+    folder.mkdir()
+    (folder / "repac.toml").write_text(BOARD, encoding="utf-8")
+    served = serve("prep", folder=folder, args=[
+        sys.executable, "-c", f"import sys; sys.path.insert(0, {here!r}); from repac_core.cli import main; "
+        "sys.exit(main())", "serve", "--config", "{folder}/repac.toml", "--name", "{name}",
+        "--listen", "tcp/127.0.0.1:{port}", "--prepare", "prepared_cell:prepare",
+        "--prepare-option", "colour=red", "--prepare-option", "size=2"])
+    with connect("prep", connect=[served.endpoint], timeout=10) as client:
+        assert client.query("hello", {"x": 1}) == {"options": {"colour": "red", "size": "2"}, "request": {"x": 1},
+                                                   "cell": "basic"}
+        assert client.blackboard() == [{"id": "prepared", "type": "marker",
+                                        "parameters": {"colour": "red", "size": "2"}}]
+        with pytest.raises(RemoteError, match="not JSON"):
+            client._get("hello", b"{nope")
+
+
+@pytest.mark.parametrize(("extra", "message"), [
+    (["--prepare", "nothing"], "--prepare 'nothing': expected MODULE:FUNCTION"),
+    (["--prepare", "no_such_module_here:prepare"], "cannot import 'no_such_module_here'"),
+    (["--prepare", "json:no_such_function"], "module 'json' has no 'no_such_function'"),
+    (["--prepare-option", "a=b"], "--prepare-option needs --prepare MODULE:FUNCTION"),
+    (["--prepare", "json:dumps", "--prepare-option", "novalue"], "--prepare-option 'novalue': expected KEY=VALUE"),
+])
+def test_a_bad_prepare_is_refused_before_anything_is_served(tmp_path, extra, message):
+    (tmp_path / "repac.toml").write_text('[application]\nname = "basic"\n', encoding="utf-8")
+    done = subprocess.run([REPAC, "serve", "--config", str(tmp_path / "repac.toml"), *extra], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode != 0 and message in done.stderr, done.stderr
+    assert "serving on" not in done.stdout
