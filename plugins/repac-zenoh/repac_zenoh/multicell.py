@@ -185,14 +185,18 @@ def _run_cell(cell: RemoteCell, name: str, steps: list[StepRun], say: Callable[[
               lost: list[str]) -> None:
     by_index = {s.planned.index: s for s in steps}
     for run in (s for s in steps if s.planned.cell == name):
-        for index in run.after:
-            by_index[index].ended.wait()
-        blocked = [by_index[i].planned.step["id"] for i in run.after if by_index[i].status != "done"]
-        if blocked or name in lost:
-            run.status, run.failure = "skipped", (f"after {', '.join(blocked)}" if blocked else "cell lost")
-        else:
-            _run_step(cell, run, say)
-        run.ended.set()
+        try:
+            for index in run.after:
+                by_index[index].ended.wait()
+            blocked = [by_index[i].planned.step["id"] for i in run.after if by_index[i].status != "done"]
+            if blocked or name in lost:
+                run.status, run.failure = "skipped", (f"after {', '.join(blocked)}" if blocked else "cell lost")
+            else:
+                _run_step(cell, run, say)
+        except Exception as error:  # noqa: BLE001 - the other cells' steps must never wait for ever
+            run.status, run.failure = "failed", f"{type(error).__name__}: {error}"
+        finally:
+            run.ended.set()
 
 
 def _run_step(cell: RemoteCell, run: StepRun, say: Callable[[str], None]) -> None:
