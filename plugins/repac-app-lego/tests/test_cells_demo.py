@@ -86,3 +86,20 @@ def test_an_interrupted_demo_stops_every_cell_process(tmp_path, signum):
     assert code == 128 + signum, "".join(lines) + err
     assert f"{signal.Signals(signum).name}: every cell process stopped" in err
     assert all(_gone(pid) for pid in pids)
+
+
+@pytest.mark.parametrize(("option", "message"), [
+    ("refill=99", "refill=99: between 1 and 8 (the storage has 8 slots)"),
+    ("refill=two", "refill='two': expected a whole number"),
+    ("colour=red", "--prepare-option colour: unknown (options: seed, refill, data_dir)"),
+])
+def test_a_bad_refill_cell_option_is_refused_before_the_cell_serves(tmp_path, option, message):
+    from repac_app_lego.served_cell import cell_config
+
+    (tmp_path / "repac.toml").write_text(cell_config("cell1", tmp_path), encoding="utf-8")
+    done = subprocess.run([sys.executable, "-m", "repac_core", "serve", "--config", str(tmp_path / "repac.toml"),
+                           "--listen", "tcp/127.0.0.1:0", "--prepare", "repac_app_lego.served_cell:prepare",
+                           "--prepare-option", option], cwd=tmp_path, env=ENV, capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode != 0 and message in done.stderr, done.stderr
+    assert "serving on" not in done.stdout
