@@ -84,7 +84,7 @@ class MultiCellOutcome:
 
     def summary(self) -> str:
         lines = []
-        for cell in dict.fromkeys(s.planned.cell for s in self.plan.steps):
+        for cell in sorted({s.planned.cell for s in self.plan.steps}):
             mine = [s for s in self.plan.steps if s.planned.cell == cell]
             done = [s.planned.step["id"] for s in mine if s.status == "done"]
             state = "LOST" if cell in self.lost else ("done" if len(done) == len(mine) else "not done")
