@@ -90,16 +90,24 @@ class StopOnSignals:
         abort = self.count == 2
         controllers = list(_controllers)
         self._told += [c for c in controllers if c not in self._told]
-        told = [c.interrupt(self.signal, abort=abort) for c in controllers]
-        what = "aborting" if abort else "stopping"
-        if any(told):
-            hint = "; again to abort" if not abort else ""
+        # Said before the robot is told, so this line comes before the task's "stopped" line.
+        if any(_busy(c) for c in controllers):
+            what, hint = ("aborting", "") if abort else ("stopping", "; again to abort")
             self._say(f"{name}: {what} the running task{hint}")
         else:
             self._say(f"{name}: no task running; none will start")
+        for controller in controllers:
+            controller.interrupt(self.signal, abort=abort)
 
     def _say(self, text: str) -> None:
         try:  # os.write: a handler may run while the main thread is inside print()
             os.write(2, f"{self.name}: {text}\n".encode())
         except OSError:
             pass
+
+
+def _busy(controller: Any) -> bool:
+    """Whether ``controller`` has a current task that has not finished (what ``interrupt`` stops)."""
+    task = getattr(controller, "current", None)
+    return task is not None and task.status.value not in ("done", "failed", "stopped")
+
