@@ -47,6 +47,10 @@ STAGE_COMPONENTS: dict[int, frozenset[str]] = {
     2: frozenset({"blackboard"}),
     3: frozenset({"blackboard", "knowledge_base", "planner"}),
 }
+#: Components a stage may add to those it needs: a stage-2 application may configure the
+#: knowledge base (domain and symbol map, no planner) so that every skill's preconditions are
+#: checked, and its effects applied, through the symbol map, and plans can be dry-run.
+STAGE_OPTIONAL: dict[int, frozenset[str]] = {2: frozenset({"knowledge_base"})}
 DEFAULT_FILE = "repac.toml"
 #: The environment variable naming the default configuration file.
 CONFIG_ENV = "REPAC_CONFIG"
@@ -84,7 +88,9 @@ KEYS: tuple[Key, ...] = (
         "the names on the board"),
     Key("components.blackboard.subtypes", "table", {}, "object type -> parent type, so that a skill's "
         "`location` object accepts a `storage_slot`"),
-    Key("components.knowledge_base.domain", "str", None, "the PDDL domain file (parsed with tarski)", True),
+    Key("components.knowledge_base.domain", "str", None, "the PDDL domain file (parsed with tarski); "
+        "the knowledge base is optional at stage 2 (no planner): it checks every skill's preconditions "
+        "and applies its effects through the symbol map, and `repac run --dry-run` uses it", True),
     Key("components.knowledge_base.symbols", "str", None, "the symbol map (YAML): blackboard "
         "objects -> PDDL objects and atoms", True),
     Key("components.knowledge_base.facts", "list", [], "static atoms true in every state, as PDDL "
@@ -218,14 +224,15 @@ def parse_config(data: dict[str, Any], source: str = "<config>") -> AppConfig:
     if robot_name is not None and not isinstance(robot_name, str):
         raise fail("robot.name", "must be a string")
     components = _table(data, "components", fail)
-    allowed = STAGE_COMPONENTS[stage]
+    needed = STAGE_COMPONENTS[stage]
+    allowed = needed | STAGE_OPTIONAL.get(stage, frozenset())
     for component, settings in components.items():
         if component not in allowed:
             raise fail(f"components.{component}", f"not part of stage {stage} "
                        f"(stage {stage} components: {', '.join(sorted(allowed)) or 'none'})")
         if not isinstance(settings, dict):
             raise fail(f"components.{component}", "must be a table")
-    for component in sorted(allowed - set(components)):
+    for component in sorted(needed - set(components)):
         raise fail(f"components.{component}", f"missing: stage {stage} needs it")
     watchdog = parse_watchdog(data.get("watchdog", {}), fail)
     record_path, record_enabled = _record(_table(data, "record", fail), fail)

@@ -24,6 +24,7 @@ from .errors import PlanningError, PreconditionError
 from .formula import Formula
 from .pddl import Domain, write_problem
 from .symbols import Rule, SymbolMap, static_fact
+from .symbols_explain import Unmet, bind, explain
 
 if TYPE_CHECKING:
     from .skill import Skill
@@ -279,20 +280,49 @@ class KnowledgeBase:
                                              for a in lit.arguments), lit.negated) for lit in literals]
 
     def starting(self, skill: Skill) -> None:
-        """Refuse to start when a precondition does not hold; names the literal."""
-        for literal in self.ground(skill, skill.description.parsed_preconditions()):
-            if literal.predicate in self.domain.predicates and not self.holds(literal):
-                raise PreconditionError(f"skill {skill.name!r}: precondition {literal} does not hold")
+        """Refuse to start when a precondition does not hold; names every false literal, bound
+        to the object ids, with what the blackboard says instead."""
+        unmet = self.unmet(skill.description.parsed_preconditions(), skill.parameters)
+        if unmet:
+            raise PreconditionError(f"skill {skill.name!r}: " + "; ".join(str(u) for u in unmet))
+
+    def unmet(self, preconditions: Iterable[Literal], bindings: Mapping[str, Any]) -> list[Unmet]:
+        """The preconditions (with ``?name`` variables bound by ``bindings``, a skill's
+        parameters) that do not hold now, each with what is the case instead."""
+        return [Unmet(lifted, literal, explain(self, literal)) for lifted in preconditions
+                if (literal := bind(lifted, bindings)).predicate in self.domain.predicates
+                and not self.holds(literal)]
 
     def completing(self, skill: Skill) -> None:
         self.apply(self.ground(skill, skill.description.parsed_effects()), f"skill {skill.name!r}")
+
+    def effect_writes(self, effects: Iterable[Literal], bindings: Mapping[str, Any] | None = None
+                      ) -> dict[str, dict[str, Any]]:
+        """The blackboard writes (object id -> parameters) that make ``effects`` true, worked
+        out without writing: what :meth:`apply` writes (deletes first, then adds, as in PDDL)."""
+        ordered = sorted((bind(e, bindings or {}) for e in effects), key=lambda e: not e.negated)
+        writes: dict[str, dict[str, Any]] = {}
+        for literal in ordered:
+            rule = self.symbols.rules.get(literal.predicate)
+            if rule is not None and rule.writable:
+                self._write(rule, literal, writes)
+        return writes
+
+    def on(self, board: Blackboard) -> KnowledgeBase:
+        """A knowledge base like this one (domain, symbol map, static facts, asserted atoms)
+        over another blackboard, a copy for a dry run say."""
+        facts = [Literal(a[0], a[1:]) for a in self._static]
+        copy = KnowledgeBase(self.domain, SymbolMap(self.symbols.objects, self.symbols.rules, self.symbols.source,
+                                                    self.symbols.constants), board, facts)
+        copy._asserted = set(self._asserted)
+        return copy
 
     def apply(self, effects: list[Literal], who: str = "effects") -> None:
         """Make ``effects`` true: write the blackboard parameters the map names, in one
         transaction; then check that the derived ones followed."""
         writes: dict[str, dict[str, Any]] = {}
         derived: list[Literal] = []
-        for literal in effects:
+        for literal in sorted(effects, key=lambda e: not e.negated):  # deletes first, as in PDDL
             rule = self.symbols.rules.get(literal.predicate)
             if rule is None:
                 atom = (literal.predicate, *literal.arguments)
