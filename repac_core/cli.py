@@ -144,6 +144,8 @@ def _run_plan(manager: SkillsManager, args: argparse.Namespace) -> int:
     app = Application.from_file(None, manager=manager) if config is None else Application(config, manager=manager)
     try:
         plan = app.load_plan(args.plan)
+        if args.dry_run:
+            return _dry_run(app, plan, args.json)
         if args.check:
             return _check_plan(app, plan)
         app.tasks.on_progress = _StepPrinter()
@@ -182,11 +184,31 @@ def _check_plan(app: Application, plan: Any) -> int:
     return 0
 
 
+def _dry_run(app: Application, plan: Any, as_json: bool, planned: dict[str, Any] | None = None) -> int:
+    """``--dry-run``: the reachability check (``--check``), then the symbolic run
+    (:mod:`repac_core.dry_run`); exit 1 if either refuses a step, else 0."""
+    from .dry_run import dry_run
+    from .plan_check import check_plan
+
+    problems, _ = check_plan(plan, app.manager.skill_class, app.robot)
+    report = dry_run(plan, app.services, app.manager.skill_class)
+    if as_json:
+        _dump({**(planned or {}), **report.to_json(), "ok": report.ok and not problems,
+               "check": [str(p) for p in problems]})
+        return EXIT_FAILED if problems or not report.ok else EXIT_OK
+    for problem in problems:
+        print(f"{plan.source}: {problem}", file=sys.stderr)
+    stream = sys.stdout if report.ok else sys.stderr
+    for line in report.lines():
+        print(line, file=stream)
+    return EXIT_FAILED if problems or not report.ok else EXIT_OK
+
+
 def _mission(manager: SkillsManager, args: argparse.Namespace) -> int:
     """``repac mission``: signals as for ``repac run``.
 
-    Exit status: 0 achieved (or planned, with ``--plan-only``), 1 a task failed or the goal was
-    not reached, 2 bad input (raised: the configuration, mission, domain, symbol map or action
+    Exit status: 0 achieved (or planned, with ``--plan-only``; planned and every step going ahead,
+    with ``--dry-run``), 1 a task failed or the goal was not reached (``--dry-run``: a step refused), 2 bad input (raised: the configuration, mission, domain, symbol map or action
     table), 3 planning failed (no plan exists, the planner timed out or crashed), 130 / 143 stopped
     by SIGINT / SIGTERM."""
     with _signals("repac mission") as guard:
@@ -201,6 +223,12 @@ def _run_mission(manager: SkillsManager, args: argparse.Namespace) -> int:
     try:
         planner = app.planner
         mission = planner.load_mission(args.mission)
+        if args.dry_run:
+            result = planner.plan(mission, args.backend)
+            if not args.json:
+                print(f"plan by {result.backend} in {result.seconds:.2f} s ({len(result.plan.steps)} step(s)), "
+                      "tried symbolically:")
+            return _dry_run(app, result.plan, args.json, {"backend": result.backend, "seconds": result.seconds})
         if args.plan_only:
             result = planner.plan(mission, args.backend)
             if args.json:
@@ -370,8 +398,13 @@ def build_parser(manager: SkillsManager, argv: Sequence[str] = ()) -> argparse.A
     run = commands.add_parser("run", help="run an action plan (YAML) and show its progress")
     run.add_argument("plan", help="the plan file")
     run.add_argument("--config", help="application configuration (default: $REPAC_CONFIG, else ./repac.toml if present)")
-    run.add_argument("--check", "--dry-run", action="store_true",
+    run.add_argument("--check", action="store_true",
                      help="check the plan and ask the robot about every pose (reachable?); move nothing")
+    run.add_argument("--dry-run", action="store_true",
+                     help="--check, then apply each step's preconditions and effects to a copy of the blackboard "
+                          "and KB: the first step that cannot go ahead, or the final state's difference; move "
+                          "nothing, write nothing (exit 1: a step refused)")
+    run.add_argument("--json", action="store_true", help="with --dry-run: the report as JSON")
     run.add_argument("--resume", action="store_true", help="go on with the plan's task a crash left unfinished")
     run.set_defaults(handler=_run)
 
@@ -380,7 +413,11 @@ def build_parser(manager: SkillsManager, argv: Sequence[str] = ()) -> argparse.A
     mission.add_argument("--config", help="application configuration (default: $REPAC_CONFIG, else ./repac.toml)")
     mission.add_argument("--plan-only", action="store_true", help="print the PDDL problem and the plan; move nothing")
     mission.add_argument("--backend", help="planner backend (default: the configured one)")
-    mission.add_argument("--json", action="store_true", help="with --plan-only: the problem and the plan as JSON")
+    mission.add_argument("--dry-run", action="store_true",
+                         help="plan, then run the plan symbolically on a copy of the blackboard and KB (as "
+                              "repac run --dry-run); move nothing, write nothing")
+    mission.add_argument("--json", action="store_true",
+                         help="with --plan-only or --dry-run: the report as JSON")
     mission.set_defaults(handler=_mission)
 
     _add_domain_commands(commands)

@@ -214,12 +214,10 @@ class SymbolicWorld:
         if self.kb is None:
             return outcome(PASSED, "no symbol map configured: preconditions not checked")
         unmet = self.kb.unmet(description.parsed_preconditions(), given)
-        if unmet:
-            return outcome(REFUSED, problems=[str(u) for u in unmet], unmet=unmet)
         check = getattr(cls, "symbolic_check", None)
         extra = list(check(objects, self.board)) if check is not None else []
-        if extra:
-            return outcome(REFUSED, problems=extra)
+        if unmet or extra:
+            return outcome(REFUSED, problems=[*map(str, unmet), *extra], unmet=unmet)
         try:
             self.kb.apply([bind(e, given) for e in description.parsed_effects()], f"skill {name!r}")
         except RepacError as error:

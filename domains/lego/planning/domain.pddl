@@ -3,9 +3,10 @@
 ; The actions are the skills pick_brick, place_brick and assemble_brick of the
 ; repac-skills-lego plugin, with exactly the preconditions and effects of their
 ; descriptions (`repac domain check domains/lego/planning/domain.pddl` compares:
-; 0 mismatches). The predicates mean what symbols.yaml (next to this file) and
-; repac_skills_lego/world.py say on the blackboard: a brick's `location` names
-; the slot, area, assembly location or gripper holding it.
+; 0 mismatches). The predicates mean what symbols.yaml (next to this file) says
+; on the blackboard, at stage 2 and 3 (the skills read their preconditions and
+; effects through it): a brick's `location` names the slot, area, assembly
+; location or gripper holding it.
 ;
 ; Typed refill encoding (planning time, issue 5): the skills take any location,
 ; the domain narrows them -- pick_brick only from an area (the table), place_brick

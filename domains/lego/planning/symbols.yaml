@@ -1,6 +1,6 @@
 # How the blackboard's objects and parameters become the domain's objects and
 # facts, and how skill effects become blackboard writes (repac_core/symbols.py).
-# The convention is the LEGO skills' own (repac_skills_lego/world.py), the same in
+# The convention is the LEGO skills' own (repac_skills_lego/skills.py), the same in
 # stages 2 and 3: a brick's `location` is the id of what holds it (a storage
 # slot, the table area, an assembly location or the gripper); a holder's `holds`
 # is the brick's id (written by the skills; the KB reads `location` only).

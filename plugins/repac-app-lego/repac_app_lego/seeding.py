@@ -12,7 +12,7 @@ from __future__ import annotations
 from typing import Any
 
 from repac_skills_lego.geometry import centre_on
-from repac_skills_lego.world import ObjectView
+from repac_skills_lego.stock import ObjectView
 
 from .stage2_products import GRIPPER, Stage2Data, assembly_steps
 

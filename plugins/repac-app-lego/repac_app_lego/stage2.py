@@ -4,7 +4,9 @@
 :func:`run_stage2` from a ``repac`` subcommand) builds the cell, an
 :class:`~repac_core.app.Application` configured for expansion stage 2 with the
 blackboard component (a write-through SQLite file, default
-``repac-state.sqlite`` in the working directory), and builds the products with
+``repac-state.sqlite`` in the working directory) and the knowledge base over
+``planning/`` (the symbol map the skills' preconditions and effects are read
+through; no planner), and builds the products with
 their object-centred action plans (``domains/lego/stage2/plans/``).
 
 A new blackboard is seeded from the layout data (storage contents from
@@ -35,7 +37,7 @@ from repac_core.config import parse_config
 from repac_core.plan import ActionPlan, load_plan
 from repac_core.task import Progress, TaskStatus
 from repac_skills_lego.geometry import centre_on
-from repac_skills_lego.world import SUBTYPES, WorldCopy, supply
+from repac_skills_lego.stock import SUBTYPES, WorldCopy, supply
 
 from . import stage2_products as product_data
 from .checks import check_plans
@@ -92,6 +94,7 @@ class Stage2:
         self.app, self.cell, self.data = app, cell, data
         self.binding = app.services["blackboard"]
         self.board = self.binding.board
+        self.knowledge = app.services["knowledge_base"]  # the symbol map the skills' predicates are read through
         self.out = out or (lambda text: print(text, flush=True))
 
     # -- what to build ------------------------------------------------------------------------------
@@ -101,8 +104,8 @@ class Stage2:
     def built(self, product: str, world: WorldCopy | None = None) -> list[str]:
         """The product's assembly locations that already hold a brick."""
         world = world or self._world(missing_objects(self.board, self.data))
-        return [s.location for s in product_data.assembly_steps(self.data, product)
-                if (world.find(s.location) or {}).get("holds") is not None]
+        filled = {o.get("location") for o in world.of_type("brick")}
+        return [s.location for s in product_data.assembly_steps(self.data, product) if s.location in filled]
 
     def default_products(self) -> list[str]:
         """The first :data:`DEFAULT_COUNT` products of the data not built yet."""
@@ -148,7 +151,7 @@ class Stage2:
                     raise Stage2Error(f"product {plan.name!r} is already built on the baseplate "
                                       f"({', '.join(taken)} hold bricks, says the blackboard)")
         self._check_supply([p.name for p in plans if p.name in self.data.product_names()], world)
-        check_plans(plans, world.objects.values(), self.app.manager.skill_class, self.binding)
+        check_plans(plans, world.objects.values(), self.app.manager.skill_class, self.binding, self.knowledge)
         if seeds:
             add_objects(self.board, seeds)
 
@@ -202,7 +205,7 @@ class Stage2:
     # -- running ----------------------------------------------------------------------------------------
     def run_plan(self, plan: ActionPlan) -> Any:
         """Check ``plan`` on a copy of the blackboard, then run it (for plans other than products)."""
-        check_plans([plan], self.board, self.app.manager.skill_class, self.binding)
+        check_plans([plan], self.board, self.app.manager.skill_class, self.binding, self.knowledge)
         return self.app.run(plan)
 
     def build(self, plan: ActionPlan) -> ProductRun:
@@ -278,8 +281,11 @@ def remove_state(path: Path) -> None:
 def make_application(manager: Any, state: str | Path, data: Stage2Data) -> tuple[Application, Any]:
     """The cell (through the robot registry) and a stage-2 application with the blackboard at ``state``."""
     cell = manager.make_robot(ROBOT_NAME, {"data_dir": str(data.folder)})
+    planning = data.folder / "planning"  # the domain and symbol map of stage 3: one meaning of each predicate
     config = parse_config({"application": {"name": "lego-stage2", "stage": 2},
-                           "components": {"blackboard": {"path": str(state), "subtypes": dict(SUBTYPES)}}},
+                           "components": {"blackboard": {"path": str(state), "subtypes": dict(SUBTYPES)},
+                                          "knowledge_base": {"domain": str(planning / "domain.pddl"),
+                                                             "symbols": str(planning / "symbols.yaml")}}},
                           source="<stage 2>")
     return Application(config, manager=manager, robot=cell), cell
 

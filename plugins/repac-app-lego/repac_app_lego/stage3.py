@@ -40,7 +40,7 @@ from repac_core.app import Application
 from repac_core.config import parse_config
 from repac_core.task import Progress, TaskStatus
 from repac_skills_lego.geometry import centre_on
-from repac_skills_lego.world import SUBTYPES
+from repac_skills_lego.stock import SUBTYPES
 
 from .options import STAGE3_DEFAULTS, add_stage3_run_options
 from .stage2 import ROBOT_NAME, SETTLE, remove_state

@@ -67,14 +67,18 @@ def test_an_object_of_the_wrong_type(stage, snapshot):
 def test_a_brick_of_the_wrong_kind_for_the_assembly_location(stage, snapshot):
     # assembly_location_1 takes the yellow 2x4 of the stairs
     refused(stage, snapshot, plan(stage, assign("brick_2x2", "red"), pick(), assemble("assembly_location_1")),
+            "precondition (fits ?brick ?location) is false: (fits brick12 assembly_location_1) does not hold "
+            "(brick12.brick_type is brick_2x2, assembly_location_1.brick_type is brick_2x4)",
             "assembly_location_1 takes a brick_2x4, but brick12 is a brick_2x2")
 
 
 def test_a_precondition_that_does_not_hold(stage, snapshot):
     refused(stage, snapshot, plan(stage, pick("brick12", "storage_1_1")),
-            "precondition (brick-at ?brick ?location) is false", "brick12 is at storage_1_0")
+            "precondition (brick-at ?brick ?location) is false: (brick-at brick12 storage_1_1) does not hold "
+            "(brick12.location is storage_1_0)")
     refused(stage, snapshot, plan(stage, assign(), pick(), pick(id="again")),
-            "step 3 ('again', pick_brick)", "(gripper-free ?gripper) is false", "gripper holds brick12")
+            "step 3 ('again', pick_brick)", "(gripper-free ?gripper) is false: (gripper-free gripper) does not "
+            "hold (brick12.location is gripper)")
 
 
 def test_the_skill_itself_refuses_at_starting_without_the_check(stage, snapshot):

@@ -8,7 +8,7 @@ import math
 import pytest
 from repac_core import CompositeSkill, StateMachine
 from repac_core.task import TaskStatus
-from repac_skills_lego.world import WorldCopy
+from repac_skills_lego.stock import WorldCopy
 
 from repac_app_lego.stage2_products import assembly_steps, plan_text
 

@@ -60,7 +60,7 @@ class Unsolvable(SortingError):
 
 # -- configuration and skills ---------------------------------------------------------------------------
 def read_config(path: Path, stage: int, state: str | Path) -> tuple[Any, dict[str, Any]]:
-    """The application configuration at ``stage`` (2: the blackboard only) and the robot's config;
+    """The application configuration at ``stage`` (2: no planner) and the robot's config;
     paths in the file are relative to it, the blackboard file is ``state``."""
     try:
         raw = tomllib.loads(path.read_text(encoding="utf-8"))
@@ -77,8 +77,8 @@ def read_config(path: Path, stage: int, state: str | Path) -> tuple[Any, dict[st
     raw.setdefault("application", {})["stage"] = stage
     components = raw.setdefault("components", {})
     components.setdefault("blackboard", {})["path"] = str(state)
-    if stage == 2:
-        raw["components"] = {"blackboard": components["blackboard"]}
+    if stage == 2:  # the blackboard, and the knowledge base the skills read their predicates through
+        raw["components"] = {k: v for k, v in components.items() if k in ("blackboard", "knowledge_base")}
     config = parse_config(raw, str(path))
     return config, dict(raw.get("robot", {}))
 

@@ -7,6 +7,6 @@ that uses them (stage-2 products, the stage-3 refill) is ``repac-app-lego``.
 """
 
 from .skills import AssembleBrick, AssignTarget, LegoSkillError, PickBrick, PlaceBrick
-from .world import SUBTYPES
+from .stock import SUBTYPES
 
 __all__ = ["AssembleBrick", "AssignTarget", "LegoSkillError", "PickBrick", "PlaceBrick", "SUBTYPES"]

@@ -5,11 +5,16 @@ out the poses from the objects read off the blackboard, ``Call`` states run the
 primitives with the parameters remapped); ``assemble_brick`` is a script.
 ``assign_target`` reasons on the blackboard only and never moves the robot.
 
-Each object-centred skill checks its preconditions at STARTING against what it
-read from the blackboard (so a wrong plan fails before the arm moves) and, at
-COMPLETING, writes back what its effects make true (``location``, ``holds``,
-``assembled``) together with the brick's new pose, worked out from the TCP
-poses the primitives measured. Nothing here looks at the simulator.
+Each object-centred skill checks its preconditions at STARTING (so a wrong plan
+fails before the arm moves) and, at COMPLETING, writes back what its effects make
+true (``location``, ``assembled``) together with the brick's new pose, worked out
+from the TCP poses the primitives measured. What a predicate means on the
+blackboard is the application's symbol map, read by the core's knowledge base
+(``[components.knowledge_base]``, at stage 2 too): the skills ask it which
+preconditions are false (and what is the case instead) and which parameters their
+effects write. The holders' ``holds`` mirrors the bricks' ``location`` (written
+alongside it; the symbol map reads ``location`` only). Nothing here looks at the
+simulator.
 """
 
 from __future__ import annotations
@@ -35,15 +40,7 @@ from repac_core import (
 )
 
 from . import geometry as geo
-from .world import (
-    ObjectView,
-    WorldCopy,
-    apply_effects,
-    choose_brick,
-    effect_parameters,
-    supply,
-    unmet_preconditions,
-)
+from .stock import ObjectView, WorldCopy, choose_brick, supply
 
 APPROACH = 0.05  # m above grasp and place poses
 DOWN_SPEED = 0.5  # m/s straight down to grasp or place (a jerk-limited stop on the pose)
@@ -79,6 +76,16 @@ def _board(skill: Any) -> Any:
     if service is None:
         raise RepacError(f"skill {skill.name!r} needs a blackboard: configure expansion stage 2 or higher")
     return service.board
+
+
+def _knowledge(skill: Any) -> Any:
+    """The knowledge base: the symbol map the preconditions and effects are read through."""
+    service = skill.context.services.get("knowledge_base")
+    if service is None:
+        raise RepacError(f"skill {skill.name!r} checks its preconditions and works out its effects through "
+                         "the application's symbol map: configure [components.knowledge_base] (domain and "
+                         "symbols; a stage-2 application may have it without a planner)")
+    return service
 
 
 def brick_type_problem(type_id: Any, found: Mapping[str, Any] | None, brick_id: str) -> str | None:
@@ -133,11 +140,20 @@ class ObjectSkill:
                 for spec in self.description.objects}
 
     def on_starting(self) -> bool | None:
-        views = self._views()
-        problems = unmet_preconditions(self.description, views) + self.fit_problems(views, self._type_of)
+        unmet = _knowledge(self).unmet(self.description.parsed_preconditions(), self.parameters)
+        problems = [str(u) for u in unmet] + self.fit_problems(self._views(), self._type_of)
         if problems:
             raise LegoSkillError(self.name, problems)
         return super().on_starting()  # type: ignore[misc]
+
+    @classmethod
+    def symbolic_check(cls, objects: Mapping[str, ObjectView], board: Any) -> list[str]:
+        """The dry run's part (:mod:`repac_core.dry_run`): the checks beyond the preconditions."""
+        def type_of(type_id: str) -> Mapping[str, Any] | None:
+            found = board.find(type_id)
+            return None if found is None else found.parameters
+
+        return cls.fit_problems(objects, type_of)
 
     def _type_of(self, type_id: str) -> Mapping[str, Any] | None:
         found = _board(self).find(type_id)
@@ -155,12 +171,19 @@ class ObjectSkill:
         return {}
 
     def on_completing(self) -> bool | None:
-        views = self._views()
-        apply_effects(self.description, views)
-        touched = effect_parameters(self.description)
+        writes = _knowledge(self).effect_writes(self.description.parsed_effects(), self.parameters)
+        binding = self.context.services["blackboard"]
         measured = self.measured_results()
+        brick_id = self.parameters["brick"]
+        where = writes.get(brick_id, {}).get(binding.name_on_board(self.name, "location"),
+                                             self.objects["brick"].get("location"))
         for spec in self.description.objects:
-            results = {p: views[spec.name].get(p) for p in spec.results if p in touched[spec.name]}
+            object_id, written = self.parameters[spec.name], writes.get(self.parameters[spec.name], {})
+            results = {p: written[binding.name_on_board(self.name, p)] for p in spec.results
+                       if binding.name_on_board(self.name, p) in written}
+            if "holds" in spec.results:  # the mirror of the brick's location
+                held = self.objects[spec.name].get("holds")
+                results["holds"] = brick_id if where == object_id else (None if held == brick_id else held)
             results.update(measured.get(spec.name, {}))
             self.object_results[spec.name] = results
         return super().on_completing()  # type: ignore[misc]
@@ -367,10 +390,15 @@ class AssignTarget(PrimitiveSkill):
     )
 
     def on_starting(self) -> bool | None:
-        board = _board(self)
-        world = WorldCopy(board.query(self.parameters["source"]) + board.query("brick"))
-        self.results.update(self.choose(world, self.parameters, self.name))
+        self.results.update(self.symbolic_results(self.parameters, _board(self), self.name))
         return True
+
+    @classmethod
+    def symbolic_results(cls, parameters: Mapping[str, Any], board: Any, name: str = "assign_target"
+                         ) -> dict[str, str]:
+        """The choice on ``board`` (the run's, or a dry run's copy: :mod:`repac_core.dry_run`)."""
+        world = WorldCopy(board.query(parameters.get("source", "storage_slot")) + board.query("brick"))
+        return cls.choose(world, parameters, name)
 
     def on_completing(self) -> bool | None:
         return True

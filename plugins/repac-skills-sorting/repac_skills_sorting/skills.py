@@ -53,9 +53,13 @@ class AssignItem(PrimitiveSkill):
         service = self.context.services.get("blackboard")
         if service is None:
             raise RepacError(f"skill {self.name!r} needs a blackboard: configure expansion stage 2 or higher")
-        bricks = [{"id": o.id, **o.parameters} for o in service.board.query("brick")]
-        self.results.update(self.choose(bricks, self.parameters))
+        self.results.update(self.symbolic_results(self.parameters, service.board))
         return True
+
+    @classmethod
+    def symbolic_results(cls, parameters: Mapping[str, Any], board: Any) -> dict[str, str]:
+        """The choice on ``board`` (the run's, or a dry run's copy: ``repac run --dry-run``)."""
+        return cls.choose([{"id": o.id, **o.parameters} for o in board.query("brick")], parameters)
 
     def on_completing(self) -> bool | None:
         return True

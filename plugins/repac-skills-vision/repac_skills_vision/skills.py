@@ -166,7 +166,7 @@ class FindMissingParts(Skill):
 def missing_parts(board: Any, slot_type: str = "storage_slot") -> dict[str, Any]:
     """``missing``, ``count`` and ``by_type`` of the empty slots on ``board``.
 
-    The LEGO skills' convention (``repac_skills_lego.world``, the symbol map's
+    The LEGO skills' convention (``repac_skills_lego.stock``, the symbol map's
     ``location-filled``): a slot is filled when it ``holds`` a brick or some
     object's ``location`` names it.
     """
