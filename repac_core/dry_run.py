@@ -203,8 +203,10 @@ class SymbolicWorld:
                 return outcome(REFUSED, problems=[str(error)])
         literals = (*description.parsed_preconditions(), *description.parsed_effects())
         if not literals and not description.objects:
-            return outcome(PASSED, "no symbolic description: preconditions and effects not declared"
-                           if choose is None else "results worked out on the blackboard")
+            if choose is None:
+                return outcome(PASSED, "no symbolic description: preconditions and effects not declared")
+            chosen = ", ".join(f"{k}={v}" for k, v in results.items() if v is not UNKNOWN)
+            return outcome(PASSED, f"results worked out on the blackboard: {chosen or 'none'}")
         waiting = [o.name for o in description.objects if given.get(o.name, UNKNOWN) is UNKNOWN]
         if waiting:
             return outcome(PASSED, f"object(s) {', '.join(waiting)} known only when the plan runs: not tried")

@@ -26,18 +26,18 @@ import os
 import sys
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 from repac_core import RepacError
 from repac_core.app import Application
 from repac_core.blackboard_store import remove_board
-from repac_core.config import parse_config
+from repac_core.config import AppConfig, load_config
 from repac_core.plan import ActionPlan, load_plan
 from repac_core.task import Progress, TaskStatus
 from repac_skills_lego.geometry import centre_on
-from repac_skills_lego.stock import SUBTYPES, WorldCopy, supply
+from repac_skills_lego.stock import WorldCopy, supply
 
 from . import stage2_products as product_data
 from .checks import check_plans
@@ -281,13 +281,18 @@ def remove_state(path: Path) -> None:
 def make_application(manager: Any, state: str | Path, data: Stage2Data) -> tuple[Application, Any]:
     """The cell (through the robot registry) and a stage-2 application with the blackboard at ``state``."""
     cell = manager.make_robot(ROBOT_NAME, {"data_dir": str(data.folder)})
-    planning = data.folder / "planning"  # the domain and symbol map of stage 3: one meaning of each predicate
-    config = parse_config({"application": {"name": "lego-stage2", "stage": 2},
-                           "components": {"blackboard": {"path": str(state), "subtypes": dict(SUBTYPES)},
-                                          "knowledge_base": {"domain": str(planning / "domain.pddl"),
-                                                             "symbols": str(planning / "symbols.yaml")}}},
-                          source="<stage 2>")
+    config = stage2_config(data, state)
     return Application(config, manager=manager, robot=cell), cell
+
+
+def stage2_config(data: Stage2Data, state: str | Path) -> AppConfig:
+    """``stage2/repac.toml`` of the data (the blackboard, and the knowledge base over the
+    stage-3 domain and symbol map: one meaning of each predicate), its blackboard at ``state``;
+    the robot is built by the caller."""
+    path = data.stage2 / "repac.toml"
+    config = load_config(path)
+    components = {**config.components, "blackboard": {**config.components["blackboard"], "path": str(state)}}
+    return replace(config, robot=None, robot_config={}, components=components)
 
 
 def run_stage2(manager: Any, args: argparse.Namespace) -> int:
