@@ -195,7 +195,8 @@ def test_a_precondition_that_does_not_hold_refuses_the_skill_naming_the_literal(
         "brick": "brick_0", "location": "table", "gripper": "gripper"}}]}), timeout=10)
     app.close()
     assert task.status is TaskStatus.FAILED
-    assert "skill 'pick_brick': precondition (brick-at brick_0 table) does not hold" in task.failure.error
+    assert ("skill 'pick_brick': precondition (brick-at ?brick ?location) is false: (brick-at brick_0 table) "
+            "does not hold (brick_0.location is slot_0)") in task.failure.error  # what is the case instead
     assert board.get("brick_0")["location"] == "slot_0" and board.get("brick_0").get("held_by") is None
 
 

@@ -88,6 +88,15 @@ def test_the_skill_itself_refuses_at_starting_without_the_check(stage, snapshot)
     assert snapshot(stage) == before
 
 
+def test_a_false_precondition_refuses_the_skill_at_starting_without_the_check(stage, snapshot):
+    before = snapshot(stage)
+    task = stage.app.run(plan(stage, pick("brick12", "storage_1_1")))  # straight to the task controller
+    assert task.status is TaskStatus.FAILED
+    assert ("skill 'pick_brick': precondition (brick-at ?brick ?location) is false: (brick-at brick12 storage_1_1) "
+            "does not hold (brick12.location is storage_1_0)") in task.failure.error
+    assert snapshot(stage) == before  # the arm did not move, the blackboard is unchanged
+
+
 def test_a_storage_that_cannot_supply_the_product(stage, snapshot):
     with stage.board.transaction() as tx:  # the red 2x2 bricks were taken out of the storage
         for brick, slot in (("brick12", "storage_1_0"), ("brick11", "storage_1_1")):
