@@ -90,8 +90,8 @@ def test_a_skill_whose_precondition_does_not_hold_is_refused_naming_the_literal(
     assert (f"skill 'pick_brick': precondition (brick-at ?brick ?location) is false: (brick-at {brick} table) "
             f"does not hold ({brick}.location is {slot})") in task.failure.error  # what is the case instead
     assert wrong.status is TaskStatus.FAILED
-    assert (f"precondition (brick-in-gripper {brick} gripper) does not hold ({brick}.location is {slot})"
-            in wrong.failure.error)
+    assert (f"precondition (brick-in-gripper ?brick ?gripper) is false: (brick-in-gripper {brick} gripper) does "
+            f"not hold ({brick}.location is {slot})") in wrong.failure.error
     assert board.to_json() == before and cell.joint_positions() == pytest.approx(joints)  # nothing moved
 
 
