@@ -4,7 +4,9 @@
 :func:`run_stage2` from a ``repac`` subcommand) builds the cell, an
 :class:`~repac_core.app.Application` configured for expansion stage 2 with the
 blackboard component (a write-through SQLite file, default
-``repac-state.sqlite`` in the working directory), and builds the products with
+``repac-state.sqlite`` in the working directory) and the knowledge base over
+``planning/`` (the symbol map the skills' preconditions and effects are read
+through; no planner), and builds the products with
 their object-centred action plans (``domains/lego/stage2/plans/``).
 
 A new blackboard is seeded from the layout data (storage contents from
@@ -24,18 +26,18 @@ import os
 import sys
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 from repac_core import RepacError
 from repac_core.app import Application
 from repac_core.blackboard_store import remove_board
-from repac_core.config import parse_config
+from repac_core.config import AppConfig, load_config
 from repac_core.plan import ActionPlan, load_plan
 from repac_core.task import Progress, TaskStatus
 from repac_skills_lego.geometry import centre_on
-from repac_skills_lego.world import SUBTYPES, WorldCopy, supply
+from repac_skills_lego.stock import WorldCopy, supply
 
 from . import stage2_products as product_data
 from .checks import check_plans
@@ -93,6 +95,7 @@ class Stage2:
         self.app, self.cell, self.data = app, cell, data
         self.binding = app.services["blackboard"]
         self.board = self.binding.board
+        self.knowledge = app.services["knowledge_base"]  # the symbol map the skills' predicates are read through
         self.out = out or (lambda text: print(text, flush=True))
 
     # -- what to build ------------------------------------------------------------------------------
@@ -102,8 +105,8 @@ class Stage2:
     def built(self, product: str, world: WorldCopy | None = None) -> list[str]:
         """The product's assembly locations that already hold a brick."""
         world = world or self._world(missing_objects(self.board, self.data))
-        return [s.location for s in product_data.assembly_steps(self.data, product)
-                if (world.find(s.location) or {}).get("holds") is not None]
+        filled = {o.get("location") for o in world.of_type("brick")}
+        return [s.location for s in product_data.assembly_steps(self.data, product) if s.location in filled]
 
     def default_products(self) -> list[str]:
         """The first :data:`DEFAULT_COUNT` products of the data not built yet."""
@@ -149,7 +152,7 @@ class Stage2:
                     raise Stage2Error(f"product {plan.name!r} is already built on the baseplate "
                                       f"({', '.join(taken)} hold bricks, says the blackboard)")
         self._check_supply([p.name for p in plans if p.name in self.data.product_names()], world)
-        check_plans(plans, world.objects.values(), self.app.manager.skill_class, self.binding)
+        check_plans(plans, world.objects.values(), self.app.manager.skill_class, self.binding, self.knowledge)
         if seeds:
             add_objects(self.board, seeds)
 
@@ -203,7 +206,7 @@ class Stage2:
     # -- running ----------------------------------------------------------------------------------------
     def run_plan(self, plan: ActionPlan) -> Any:
         """Check ``plan`` on a copy of the blackboard, then run it (for plans other than products)."""
-        check_plans([plan], self.board, self.app.manager.skill_class, self.binding)
+        check_plans([plan], self.board, self.app.manager.skill_class, self.binding, self.knowledge)
         return self.app.run(plan)
 
     def build(self, plan: ActionPlan) -> ProductRun:
@@ -279,10 +282,18 @@ def remove_state(path: Path) -> None:
 def make_application(manager: Any, state: str | Path, data: Stage2Data) -> tuple[Application, Any]:
     """The cell (through the robot registry) and a stage-2 application with the blackboard at ``state``."""
     cell = manager.make_robot(ROBOT_NAME, {"data_dir": str(data.folder)})
-    config = parse_config({"application": {"name": "lego-stage2", "stage": 2},
-                           "components": {"blackboard": {"path": str(state), "subtypes": dict(SUBTYPES)}}},
-                          source="<stage 2>")
+    config = stage2_config(data, state)
     return Application(config, manager=manager, robot=cell), cell
+
+
+def stage2_config(data: Stage2Data, state: str | Path) -> AppConfig:
+    """``stage2/repac.toml`` of the data (the blackboard, and the knowledge base over the
+    stage-3 domain and symbol map: one meaning of each predicate), its blackboard at ``state``;
+    the robot is built by the caller."""
+    path = data.stage2 / "repac.toml"
+    config = load_config(path)
+    components = {**config.components, "blackboard": {**config.components["blackboard"], "path": str(state)}}
+    return replace(config, robot=None, robot_config={}, components=components)
 
 
 def run_stage2(manager: Any, args: argparse.Namespace) -> int:
