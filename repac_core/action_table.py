@@ -8,8 +8,13 @@ unless the table says otherwise::
     skill = "pick_part"                                  # the skill that carries it out
     parameters = { part = "part", conveyor = "source" }  # action parameter -> skill parameter
     values = { speed = 0.2 }                             # further skill parameters, fixed
+    types = { conveyor = "conveyor" }                    # planning types narrower than the skill's
 
-An action parameter mapped to ``""`` is not passed to the skill. The whole table
+An action parameter mapped to ``""`` is not passed to the skill. ``types`` is the
+application's planning view of an action: a parameter's type in the domain,
+narrower than the skill's object type (the LEGO refill picks only from an
+``area``). ``repac domain generate`` writes the actions with these names and
+types, and the domain must declare each such parameter with that type. The whole table
 is checked against the domain and the installed skills when the application
 starts, before any planner runs: an action with no skill, a parameter with no
 counterpart, a type that does not fit, each one message naming the action and
@@ -19,7 +24,7 @@ the field.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from .description import SkillDescription
@@ -40,6 +45,7 @@ class ActionBinding:
     skill: str
     parameters: Mapping[str, str]  # action parameter (no '?') -> skill parameter ("" = not passed)
     values: Mapping[str, Any] = field(default_factory=dict)
+    types: Mapping[str, str] = field(default_factory=dict)  # action parameter -> its planning type
 
     def step(self, arguments: tuple[str, ...], action: Action) -> dict[str, Any]:
         """The skill's parameters for the action applied to ``arguments``."""
@@ -53,30 +59,43 @@ class ActionBinding:
 
 def read_action_table(raw: Any, domain: Domain) -> dict[str, ActionBinding]:
     """The configured table (``actions`` of the planner component), checked for its shape."""
+    actions = {name.lower(): name for name in domain.actions}
+    table: dict[str, ActionBinding] = {}
+    for name, binding in read_entries(raw).items():
+        if name.lower() not in actions:
+            raise PlanningError(f"{WHERE}.{name}: the domain {domain.source} has no action {name!r} "
+                                f"(actions: {', '.join(sorted(domain.actions))})")
+        action = actions[name.lower()]
+        skill = binding.skill if binding.skill != name else action
+        table[action] = replace(binding, action=action, skill=skill)
+    return table
+
+
+def read_entries(raw: Any) -> dict[str, ActionBinding]:
+    """The table's entries, each checked for its shape, before any domain exists (``domain generate``)."""
     if raw is None:
         raw = {}
     if not isinstance(raw, Mapping):
-        raise PlanningError(f"{WHERE}: expected a table of action name -> {{skill, parameters, values}}")
-    actions = {name.lower(): name for name in domain.actions}
-    table: dict[str, ActionBinding] = {}
-    for name, entry in raw.items():
-        where = f"{WHERE}.{name}"
-        if name.lower() not in actions:
-            raise PlanningError(f"{where}: the domain {domain.source} has no action {name!r} "
-                                f"(actions: {', '.join(sorted(domain.actions))})")
-        if not isinstance(entry, Mapping) or set(entry) - {"skill", "parameters", "values"}:
-            raise PlanningError(f"{where}: expected the keys skill, parameters, values")
-        skill = entry.get("skill", actions[name.lower()])
-        parameters, values = entry.get("parameters", {}), entry.get("values", {})
-        if not isinstance(skill, str) or not skill:
-            raise PlanningError(f"{where}.skill: expected a skill name")
-        if not isinstance(parameters, Mapping) or not all(isinstance(v, str) for v in parameters.values()):
-            raise PlanningError(f"{where}.parameters: expected a table of action parameter -> skill parameter")
-        if not isinstance(values, Mapping):
-            raise PlanningError(f"{where}.values: expected a table of skill parameter -> value")
-        action = actions[name.lower()]
-        table[action] = ActionBinding(action, skill, {k.lstrip("?"): v for k, v in parameters.items()}, dict(values))
-    return table
+        raise PlanningError(f"{WHERE}: expected a table of action name -> {{skill, parameters, values, types}}")
+    return {str(name): _entry(str(name), entry) for name, entry in raw.items()}
+
+
+def _entry(name: str, entry: Any) -> ActionBinding:
+    where = f"{WHERE}.{name}"
+    if not isinstance(entry, Mapping) or set(entry) - {"skill", "parameters", "values", "types"}:
+        raise PlanningError(f"{where}: expected the keys skill, parameters, values, types")
+    skill = entry.get("skill", name)
+    parameters, values, types = entry.get("parameters", {}), entry.get("values", {}), entry.get("types", {})
+    if not isinstance(skill, str) or not skill:
+        raise PlanningError(f"{where}.skill: expected a skill name")
+    if not isinstance(parameters, Mapping) or not all(isinstance(v, str) for v in parameters.values()):
+        raise PlanningError(f"{where}.parameters: expected a table of action parameter -> skill parameter")
+    if not isinstance(values, Mapping):
+        raise PlanningError(f"{where}.values: expected a table of skill parameter -> value")
+    if not isinstance(types, Mapping) or not all(isinstance(v, str) and v for v in types.values()):
+        raise PlanningError(f"{where}.types: expected a table of action parameter -> PDDL type")
+    return ActionBinding(name, skill, {k.lstrip("?"): v for k, v in parameters.items()}, dict(values),
+                         {k.lstrip("?"): v for k, v in types.items()})
 
 
 def bind_actions(domain: Domain, table: Mapping[str, ActionBinding], describe: Callable[[str], SkillDescription],
@@ -105,9 +124,14 @@ def _check(action: Action, binding: ActionBinding, skill: SkillDescription, wher
     params = {p.name: p for p in skill.parameters}
     known = sorted({*objects, *params})
     variables = {v for v, _ in action.parameters}
-    for extra in sorted(set(binding.parameters) - variables):
-        raise PlanningError(f"{where}.parameters.{extra}: action {action.name} has no parameter ?{extra} "
+    for key, extra in sorted((k, x) for k in ("parameters", "types") for x in set(getattr(binding, k)) - variables):
+        raise PlanningError(f"{where}.{key}.{extra}: action {action.name} has no parameter ?{extra} "
                             f"(its parameters: {', '.join('?' + v for v in sorted(variables))})")
+    declared = dict(action.parameters)
+    for variable, wanted in sorted(binding.types.items()):
+        if declared[variable] != wanted:
+            raise PlanningError(f"{where}.types.{variable}: ?{variable} is a {declared[variable]} in the domain "
+                                f"{domain.source}, but the table's types say {wanted}")
     given = set(binding.values)
     for variable, pddl_type in action.parameters:
         name = binding.parameters.get(variable, variable)

@@ -247,6 +247,21 @@ def _subtypes(args: argparse.Namespace) -> dict[str, str]:
     return subtypes
 
 
+def _action_table(args: argparse.Namespace) -> dict[str, Any]:
+    """The planner's action table of ``--config`` (its planning view of the skills), unchecked against
+    any domain: ``domain generate`` writes the domain from it."""
+    from .action_table import read_entries
+    from .config import load_config
+
+    if not args.config:
+        return {}
+    planner = load_config(args.config).components.get("planner", {})
+    try:
+        return read_entries(planner.get("actions") if isinstance(planner, dict) else None)
+    except RepacError as error:
+        raise RepacError(f"{args.config}: components.planner.{error}") from None
+
+
 def _narrowing(pairs: list[str]) -> dict[str, dict[str, str]]:
     narrow: dict[str, dict[str, str]] = {}
     for pair in pairs:
@@ -262,7 +277,7 @@ def _domain_generate(manager: SkillsManager, args: argparse.Namespace) -> int:
     from .domain_tools import generate_domain
 
     text = generate_domain((manager.describe(n) for n in manager.skills), args.name,
-                           subtypes=_subtypes(args), narrow=_narrowing(args.narrow))
+                           subtypes=_subtypes(args), narrow=_narrowing(args.narrow), actions=_action_table(args))
     if args.output:
         Path(args.output).write_text(text, encoding="utf-8")
         print(f"wrote {args.output}")
@@ -277,10 +292,10 @@ def _domain_check(manager: SkillsManager, args: argparse.Namespace) -> int:
 
     domain = read_domain(args.domain)
     descriptions = [manager.describe(n) for n in manager.skills]
-    problems = check_domain(domain, descriptions, _subtypes(args))
+    problems = check_domain(domain, descriptions, _subtypes(args), _action_table(args))
     for problem in problems:
         print(problem)
-    outside = skills_outside(domain, descriptions)
+    outside = skills_outside(domain, descriptions, _action_table(args))
     if outside:
         print(f"note: planning skills that are no action of this domain: {', '.join(outside)}")
     print(f"{args.domain}: {len(problems)} mismatch(es) with the installed skills")

@@ -90,8 +90,9 @@ KEYS: tuple[Key, ...] = (
     Key("components.knowledge_base.facts", "list", [], "static atoms true in every state, as PDDL "
         "literals (\"(connected a b)\"), added to the symbol map's own"),
     Key("components.planner.actions", "table", {}, "the action table: per PDDL action name, the `skill` "
-        "that carries it out, its `parameters` (skill parameter -> PDDL parameter) and constant "
-        "`values`; an action whose name is a skill's needs no entry"),
+        "that carries it out, its `parameters` (PDDL parameter -> skill parameter), constant "
+        "`values` and planning `types` (PDDL parameter -> a type narrower than the skill's object "
+        "type, which `repac domain generate` writes); an action whose name is a skill's needs no entry"),
     Key("components.planner.backend", "str", "fast_downward", "the planner backend (a registered planner)"),
     Key("components.planner.timeout", "float", 60.0, "seconds the backend may search"),
     Key("components.planner.workdir", "str", None, "where the PDDL problem files are written "

@@ -135,6 +135,12 @@ def test_goals_naming_unknown_things_are_refused(tmp_path):
     ({**cell.ACTIONS, "change-tool": {"skill": "swap_tool", "parameters": {"old": "current", "new": ""}}},
      r"actions.change-tool: skill 'swap_tool' needs 'tool', which action change-tool does not give"),
     ({**cell.ACTIONS, "fly": {"skill": "pick_part"}}, r"actions.fly: the domain .* has no action 'fly'"),
+    ({**cell.ACTIONS, "put-in-kit": {**cell.ACTIONS["put-in-kit"], "types": {"s": "location"}}},
+     r"actions.put-in-kit.types.s: \?s is a kit-slot in the domain .*, but the table's types say location"),
+    ({**cell.ACTIONS, "put-in-kit": {**cell.ACTIONS["put-in-kit"], "types": {"x": "kit-slot"}}},
+     r"actions.put-in-kit.types.x: action put-in-kit has no parameter \?x"),
+    ({**cell.ACTIONS, "put-in-kit": {**cell.ACTIONS["put-in-kit"], "types": ["kit-slot"]}},
+     r"actions.put-in-kit.types: expected a table of action parameter -> PDDL type"),
 ])
 def test_the_action_table_is_checked_when_the_application_starts(tmp_path, actions, message):
     with pytest.raises(ConfigError, match=message):
@@ -151,3 +157,26 @@ def test_quantifiers_range_over_a_type_and_its_subtypes(tmp_path):
     nowhere = planner.parse_mission({"goal": "(forall (?l - location) (not (part-at part_0 ?l)))"})
     assert {lit.arguments[1] for lit in nowhere.goal} == locations and all(lit.negated for lit in nowhere.goal)
     app.close()
+
+
+def test_the_action_table_generates_the_hyphenated_actions_from_the_skills():
+    """``domain generate`` through the table: each action under its name, its parameters renamed and
+    narrowed; what the hand-written domain adds for the application (the mounted tool ?t that must
+    grasp the part, the trays) is all ``domain diff`` names."""
+    from repac_core.action_table import read_entries
+    from repac_core.domain_diff import diff_domains
+    from repac_core.domain_tools import generate_domain
+    from repac_core.pddl_model import parse_domain, read_domain
+
+    manager = cell.manager()
+    table = {**cell.ACTIONS, "take-from-conveyor": {**cell.ACTIONS["take-from-conveyor"], "types": {"c": "conveyor"}},
+             "put-in-kit": {**cell.ACTIONS["put-in-kit"], "types": {"s": "kit-slot"}}}
+    text = generate_domain([manager.describe(n) for n in manager.skills], "kitting", actions=read_entries(table),
+                           subtypes={"conveyor": "location", "kit-slot": "location"})
+    assert "(:action take-from-conveyor\n    :parameters (?p - part ?c - conveyor)" in text
+    assert diff_domains(parse_domain(text, "generated"), read_domain(cell.DOMAIN)) == [
+        "type kit-tray: only in B (kit-tray - object)",
+        "predicate grasps: only in B ((grasps ?1 - tool ?2 - part))",
+        "predicate slot-in: only in B ((slot-in ?1 - kit-slot ?2 - kit-tray))",
+        "action take-from-conveyor: 2 parameter(s) in A (?p - part ?c - conveyor), "
+        "3 in B (?p - part ?c - conveyor ?t - tool)"]

@@ -11,9 +11,11 @@
 ; the domain narrows them -- pick_brick only from an area (the table), place_brick
 ; only into a storage_slot, and only one that fits (the brick's type) -- so bricks
 ; never go back to the table or into a slot of another type, and the goal of a
-; refill mission is that every storage slot is filled. The skills give this domain
-; back: `repac domain generate --name lego --config domains/lego/stage3/repac.toml
-;  --narrow pick_brick.location=area --narrow place_brick.location=storage_slot`
+; refill mission is that every storage slot is filled. The narrowing is the
+; application's: the action table of ../stage3/repac.toml says it
+; ([components.planner.actions.pick_brick] types = { location = "area" }), and
+; the skills give this domain back from it:
+; `repac domain generate --name lego --config domains/lego/stage3/repac.toml`
 ; (`repac domain diff` with this file: equivalent).
 (define (domain lego)
   (:requirements :strips :typing)

@@ -29,6 +29,7 @@ import os
 import sys
 import tempfile
 import time
+import tomllib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -106,6 +107,17 @@ def stage3_files(data: Stage2Data) -> dict[str, Path]:
     planning = data.folder / "planning"
     return {"survey": folder / "survey.yaml", "look": folder / "look.yaml", "mission": folder / "refill.yaml",
             "domain": planning / "domain.pddl", "symbols": planning / "symbols.yaml"}
+
+
+def action_table(data: Stage2Data) -> dict[str, Any]:
+    """The planner's action table of ``stage3/repac.toml`` (the planning view of the skills: picks
+    from the table area, places into storage slots), so the application checks the domain against
+    the same table ``repac domain generate`` writes it from."""
+    path = data.folder / STAGE3_FOLDER / "repac.toml"
+    if not path.is_file():
+        return {}
+    with path.open("rb") as file:
+        return dict(tomllib.load(file).get("components", {}).get("planner", {}).get("actions", {}))
 
 
 # -- the world (simulator side) ---------------------------------------------------------------------
@@ -194,7 +206,7 @@ def make_application(manager: Any, cell: Any, data: Stage2Data, state: str | Pat
             "blackboard": {"path": str(state), "subtypes": dict(SUBTYPES)},
             "knowledge_base": {"domain": str(files["domain"]), "symbols": str(files["symbols"])},
             "planner": {"backend": backend, "timeout": timeout, "refresh": str(files["look"]),
-                        "attempts": attempts,
+                        "attempts": attempts, "actions": action_table(data),
                         "workdir": str(workdir or tempfile.mkdtemp(prefix="repac-stage3-plans-"))},
         }}, source="<stage 3>")
     return Application(config, manager=manager, robot=cell)

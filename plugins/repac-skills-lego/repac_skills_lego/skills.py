@@ -213,8 +213,8 @@ class PickBrick(ObjectSkill, CompositeSkill):
         preconditions=("(brick-at ?brick ?location)", "(gripper-free ?gripper)"),
         # No (location-free ?location) nor (not (location-filled ?location)): true for a storage
         # slot, false for the table (an area holding many bricks), and the knowledge base refuses
-        # an effect the blackboard does not bear out. Planning narrows ?location to an area
-        # (domains/lego/planning; `repac domain generate --narrow pick_brick.location=area`).
+        # an effect the blackboard does not bear out. The application's action table narrows
+        # ?location to an area for planning (domains/lego/stage3/repac.toml; plugins/repac-planners).
         effects=("(brick-in-gripper ?brick ?gripper)", "(not (brick-at ?brick ?location))",
                  "(not (gripper-free ?gripper))"),
         capabilities=frozenset({"cartesian_motion", "gripper"}),
