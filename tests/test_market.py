@@ -416,3 +416,26 @@ def test_a_missions_domain_actions_are_fetched_when_the_marketplace_has_them(ind
         """)
     out = clean_venv.run("python", "-c", script, check=True).stdout
     assert "FETCHED ['pick_brick']" in out and "HAS True True" in out  # with its marketplace dependency
+
+
+def test_mission_fetch_missing_finds_the_skills_through_the_action_table(index, clean_venv, tmp_path):
+    """An action named otherwise than its skill (hyphens): the table says which skill to fetch."""
+    domain = tmp_path / "domain.pddl"
+    domain.write_text("(define (domain d) (:requirements :strips)\n  (:predicates (held))\n"
+                      "  (:action take-brick :parameters () :precondition (and) :effect (held)))\n")
+    (tmp_path / "symbols.yaml").write_text("objects: {}\npredicates: {}\n")
+    (tmp_path / "mission.yaml").write_text("name: hold\ngoal: ['(held)']\n")
+    config = tmp_path / "repac.toml"
+    config.write_text('[application]\nname = "fetch"\nstage = 3\n\n[components.blackboard]\npath = ":memory:"\n\n'
+                      '[components.knowledge_base]\ndomain = "domain.pddl"\nsymbols = "symbols.yaml"\n\n'
+                      '[components.planner.actions.take-brick]\nskill = "pick_brick"\n')
+    result = clean_venv.run("repac", "mission", str(tmp_path / "mission.yaml"), "--config", str(config),
+                            "--plan-only", "--fetch-missing", "--index", str(index))
+    assert "fetching from the marketplace" in result.stdout and ": pick_brick" in result.stdout, result.stderr
+    listed = clean_venv.run("repac", "skills", "list", check=True).stdout
+    assert "pick_brick" in listed and "move_linear" in listed  # with its marketplace dependency
+    config.write_text(config.read_text() + "parameters = 3\n")
+    result = clean_venv.run("repac", "mission", str(tmp_path / "mission.yaml"), "--config", str(config),
+                            "--plan-only", "--fetch-missing", "--index", str(index))
+    assert result.returncode == 2 and (f"{config}: components.planner.actions.take-brick.parameters: expected a "
+                                       "table of action parameter -> skill parameter") in result.stderr

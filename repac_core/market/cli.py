@@ -258,11 +258,18 @@ def _plan_skills(args: argparse.Namespace) -> tuple[list[str] | str, bool]:
 
 def _mission_skills(args: argparse.Namespace) -> tuple[list[str] | str, bool]:
     from ..config import DEFAULT_FILE, default_config_file, load_config
-    from .fetch import actions_in_domain
+    from ..errors import RepacError
+    from .fetch import actions_in_domain, skills_of_actions
 
     config = load_config(args.config or default_config_file() or DEFAULT_FILE)
     domain = config.components.get("knowledge_base", {}).get("domain")
-    return (actions_in_domain(domain) if isinstance(domain, str) else []), True
+    planner = config.components.get("planner", {})
+    table = planner.get("actions") if isinstance(planner, dict) else None
+    try:
+        skills = skills_of_actions(actions_in_domain(domain) if isinstance(domain, str) else [], table)
+    except RepacError as error:
+        raise RepacError(f"{config.source}: components.planner.{error}") from None
+    return skills, True
 
 
 def _add_fetch_missing(commands: Any, name: str, needed: Callable[[argparse.Namespace], Any]) -> None:

@@ -40,6 +40,17 @@ def actions_in_domain(path: str | Path) -> list[str]:
     return list(dict.fromkeys(re.findall(r"\(:action\s+([^\s()]+)", text, flags=re.I)))
 
 
+def skills_of_actions(actions: Iterable[str], table: object = None) -> list[str]:
+    """The skills that carry out ``actions`` (a domain's action names) by the planner's action
+    table (``[components.planner.actions.NAME] skill = ...``): an action the table does not
+    name is the skill of its name. The table is checked for its shape only (the skills are
+    not installed yet); the full check happens when the application starts."""
+    from ..action_table import read_entries
+
+    bound = {name.lower(): binding.skill for name, binding in read_entries(table).items()}
+    return list(dict.fromkeys(bound.get(action.lower(), action) for action in actions))
+
+
 def fetch_missing(manager: SkillsManager, plan_path_or_names: str | Path | Sequence[str], index: Index | str | None = None,
                   say: Say = print, robot_capabilities: Iterable[str] | None = None,
                   only_available: bool = False) -> list[str]:
