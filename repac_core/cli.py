@@ -288,7 +288,7 @@ def _domain_generate(manager: SkillsManager, args: argparse.Namespace) -> int:
 
 def _domain_check(manager: SkillsManager, args: argparse.Namespace) -> int:
     from .domain_tools import check_domain, skills_outside
-    from .pddl_model import read_domain
+    from .pddl import read_domain
 
     domain = read_domain(args.domain)
     descriptions = [manager.describe(n) for n in manager.skills]
@@ -304,7 +304,7 @@ def _domain_check(manager: SkillsManager, args: argparse.Namespace) -> int:
 
 def _domain_diff(manager: SkillsManager, args: argparse.Namespace) -> int:
     from .domain_diff import diff_domains
-    from .pddl_model import read_domain
+    from .pddl import read_domain
 
     differences = diff_domains(read_domain(args.a), read_domain(args.b), ("A", "B"))
     for line in differences:

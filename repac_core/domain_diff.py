@@ -11,15 +11,16 @@ requirements (what a domain needs follows from what it uses).
 
 from __future__ import annotations
 
-from .pddl_model import ActionModel, DomainModel, Effect, Formula, to_pddl
+from .formula import Formula
+from .pddl import Action, Domain, Effect
 
 
-def diff_domains(a: DomainModel, b: DomainModel, names: tuple[str, str] = ("A", "B")) -> list[str]:
+def diff_domains(a: Domain, b: Domain, names: tuple[str, str] = ("A", "B")) -> list[str]:
     """One line per difference; empty when the domains are equivalent."""
     first, second = names
     out = _diff_named("type", _types(a), _types(b), names, lambda t, p: f"{t} - {p}")
     out += _diff_named("constant", a.constants, b.constants, names, lambda c, t: f"{c} - {t}")
-    out += _diff_named("predicate", a.predicates, b.predicates, names,
+    out += _diff_named("predicate", _signatures(a), _signatures(b), names,
                        lambda p, ts: "(" + " ".join((p, *(f"?{i} - {t}" for i, t in enumerate(ts, 1)))) + ")")
     for action in sorted(set(a.actions) - set(b.actions)):
         out.append(f"action {action}: only in {first}")
@@ -30,8 +31,12 @@ def diff_domains(a: DomainModel, b: DomainModel, names: tuple[str, str] = ("A", 
     return out
 
 
-def _types(domain: DomainModel) -> dict[str, str]:
+def _types(domain: Domain) -> dict[str, str]:
     return {t: p for t, p in domain.parents.items() if p is not None}
+
+
+def _signatures(domain: Domain) -> dict[str, tuple[str, ...]]:
+    return {name: predicate.types for name, predicate in domain.predicates.items()}
 
 
 def _diff_named(kind: str, a: dict, b: dict, names: tuple[str, str], show) -> list[str]:
@@ -43,15 +48,15 @@ def _diff_named(kind: str, a: dict, b: dict, names: tuple[str, str], show) -> li
     return out
 
 
-def _diff_action(a: ActionModel, b: ActionModel, names: tuple[str, str]) -> list[str]:
+def _diff_action(a: Action, b: Action, names: tuple[str, str]) -> list[str]:
     where = f"action {a.name}"
     if len(a.parameters) != len(b.parameters):
-        return [f"{where}: {len(a.parameters)} parameter(s) in {names[0]} ({_signature(a)}), "
-                f"{len(b.parameters)} in {names[1]} ({_signature(b)})"]
+        return [f"{where}: {len(a.parameters)} parameter(s) in {names[0]} ({a.signature}), "
+                f"{len(b.parameters)} in {names[1]} ({b.signature})"]
     out = []
     for index, ((va, ta), (vb, tb)) in enumerate(zip(a.parameters, b.parameters, strict=True), 1):
         if ta != tb:
-            out.append(f"{where}: parameter {index} is {va} - {ta} in {names[0]}, {vb} - {tb} in {names[1]}")
+            out.append(f"{where}: parameter {index} is ?{va} - {ta} in {names[0]}, ?{vb} - {tb} in {names[1]}")
     rename_a, rename_b = _positional(a), _positional(b)
     out += _diff_sets(f"{where}: precondition", _preconditions(a, rename_a), _preconditions(b, rename_b), names)
     for add, kind in ((True, "add effect"), (False, "delete effect")):
@@ -59,73 +64,74 @@ def _diff_action(a: ActionModel, b: ActionModel, names: tuple[str, str]) -> list
     return out
 
 
-def _signature(action: ActionModel) -> str:
-    return " ".join(f"{v} - {t}" for v, t in action.parameters)
-
-
 def _diff_sets(what: str, a: dict, b: dict, names: tuple[str, str]) -> list[str]:
     out = [f"{what} {a[key]} only in {names[0]}" for key in sorted(set(a) - set(b), key=str)]
     return out + [f"{what} {b[key]} only in {names[1]}" for key in sorted(set(b) - set(a), key=str)]
 
 
-def _positional(action: ActionModel) -> dict[str, str]:
-    return {v: f"?{i}" for i, (v, _) in enumerate(action.parameters, 1)}
+def _positional(action: Action) -> dict[str, str]:
+    return {f"?{v}": f"?{i}" for i, (v, _) in enumerate(action.parameters, 1)}
 
 
-def _preconditions(action: ActionModel, rename: dict[str, str]) -> dict[Formula, str]:
+def _preconditions(action: Action, rename: dict[str, str]) -> dict[tuple, str]:
     """canonical conjunct -> its text in this domain."""
-    parts = action.precondition[1] if action.precondition[0] == "and" else (action.precondition,)
-    out = {}
-    for part in _flatten(parts):
-        out[canonical(part, rename)] = to_pddl(part)
-    return out
+    return {canonical(part, rename): str(part) for part in _flatten((action.precondition,))}
 
 
 def _flatten(parts) -> list[Formula]:
     out: list[Formula] = []
     for part in parts:
-        if part[0] == "and":
-            out += _flatten(part[1])
-        elif part[0] != "true":
+        if part.op == "and":
+            out += _flatten(part.children)
+        elif part.op != "true":
             out.append(part)
     return out
 
 
-def _effects(action: ActionModel, rename: dict[str, str], add: bool) -> dict[tuple, str]:
+def _effects(action: Action, rename: dict[str, str], add: bool) -> dict[tuple, str]:
     out = {}
-    for effect in action.effects:
-        if effect.add is add:
-            out[_canonical_effect(effect, rename)] = _effect_text(effect)
+    for effect in action.all_effects:
+        if effect.literal.negated is not add:
+            out[_canonical_effect(effect, rename)] = effect_text(effect, positive=True)
     return out
 
 
 def _canonical_effect(effect: Effect, rename: dict[str, str]) -> tuple:
     inner = dict(rename) | {v: f"?e{i}" for i, (v, _) in enumerate(effect.variables, 1)}
-    return (tuple(t for _, t in effect.variables), canonical(effect.atom, inner), canonical(effect.condition, inner))
+    literal = effect.literal
+    atom = ("atom", literal.predicate, tuple(inner.get(a, a) for a in literal.arguments))
+    return (tuple(t for _, t in effect.variables), atom, canonical(effect.condition, inner))
 
 
-def _effect_text(effect: Effect) -> str:
-    text = to_pddl(effect.atom)
-    if effect.condition != ("true",):
-        text = f"(when {to_pddl(effect.condition)} {text})"
+def effect_text(effect: Effect, positive: bool = False) -> str:
+    """An effect as PDDL (``positive``: a delete as the atom it deletes, for a list of deletes)."""
+    literal = effect.literal
+    text = "(" + " ".join((literal.predicate, *literal.arguments)) + ")"
+    if literal.negated and not positive:
+        text = f"(not {text})"
+    if effect.condition.op != "true":
+        text = f"(when {effect.condition} {text})"
     if effect.variables:
         text = f"(forall ({' '.join(f'{v} - {t}' for v, t in effect.variables)}) {text})"
     return text
 
 
-def canonical(node: Formula, rename: dict[str, str], depth: int = 0) -> Formula:
+def canonical(node: Formula, rename: dict[str, str], depth: int = 0) -> tuple:
     """The formula with positional variable names and unordered ``and``/``or``: equal iff the same
     up to renaming and order."""
-    kind = node[0]
-    if kind == "atom":
-        return ("atom", node[1], tuple(rename.get(a, a) for a in node[2]))
-    if kind == "not":
-        return ("not", canonical(node[1], rename, depth))
-    if kind in ("and", "or"):
-        parts = _flatten(node[1]) if kind == "and" else node[1]
+    op = node.op
+    if op == "atom":
+        literal = node.atom_literal
+        return ("atom", literal.predicate, tuple(rename.get(a, a) for a in literal.arguments))
+    if op == "=":
+        return ("atom", "=", tuple(rename.get(t, t) for t in node.terms))
+    if op == "not":
+        return ("not", canonical(node.children[0], rename, depth))
+    if op in ("and", "or"):
+        parts = _flatten(node.children) if op == "and" else node.children
         children = frozenset(canonical(p, rename, depth) for p in parts)
-        return next(iter(children)) if len(children) == 1 else (kind, children)
-    if kind in ("forall", "exists"):
-        inner = dict(rename) | {v: f"?q{depth}.{i}" for i, (v, _) in enumerate(node[1], 1)}
-        return (kind, tuple(t for _, t in node[1]), canonical(node[2], inner, depth + 1))
-    return node
+        return next(iter(children)) if len(children) == 1 else (op, children)
+    if op in ("forall", "exists"):
+        inner = dict(rename) | {v: f"?q{depth}.{i}" for i, (v, _) in enumerate(node.variables, 1)}
+        return (op, tuple(t for _, t in node.variables), canonical(node.children[0], inner, depth + 1))
+    return (op,)

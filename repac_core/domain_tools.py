@@ -12,8 +12,8 @@ below the skill's object type (its ``types``: the LEGO refill picks only from an
 ``check_domain`` lists every mismatch between a domain and the installed
 skills' descriptions: actions, parameters, preconditions, effects, and, given
 the subtypes, the type hierarchy and the predicates' argument types. The
-domain is read with :mod:`repac_core.pddl_model`, so any precondition the
-reader accepts (``=``, ``or``, quantifiers) is compared, never a crash.
+domain is read with :mod:`repac_core.pddl` (repac's one reader), so any
+precondition the reader accepts (``=``, ``or``, quantifiers) is compared, never a crash.
 Semantic differences between two domains: :mod:`repac_core.domain_diff`.
 """
 
@@ -25,8 +25,10 @@ from typing import Any
 
 from .action_table import WHERE, ActionBinding
 from .description import Literal, ObjectSpec, SkillDescription, parse_literal
+from .domain_diff import effect_text
 from .errors import PlanningError
-from .pddl_model import DomainModel, parse_domain, to_pddl
+from .formula import Formula
+from .pddl import Domain
 
 
 def planning_skills(descriptions: Iterable[SkillDescription]) -> list[SkillDescription]:
@@ -220,22 +222,17 @@ def _distinct(names: list[str]) -> list[str]:
 
 
 # -- check ----------------------------------------------------------------------------------------
-def as_model(domain: Any) -> DomainModel:
-    """A :class:`DomainModel` of a ``pddl.Domain`` (from its text) or the model itself."""
-    return domain if isinstance(domain, DomainModel) else parse_domain(domain.text, domain.source)
-
-
-def check_domain(domain: Any, descriptions: Iterable[SkillDescription],
+def check_domain(domain: Domain, descriptions: Iterable[SkillDescription],
                  subtypes: Mapping[str, str] | None = None,
                  actions: Mapping[str, ActionBinding] | None = None) -> list[str]:
     """Every difference between the domain and the skills; empty when they agree.
 
-    ``domain``: a :class:`DomainModel` or a ``pddl.Domain``. With ``subtypes``
+    ``domain``: a :class:`~repac_core.pddl.Domain`. With ``subtypes``
     (the application's child -> parent types) the type hierarchy and each
     predicate's argument types are compared too; with ``actions`` (the action
     table) each action is compared with its skill as the table renames it.
     """
-    model = as_model(domain)
+    model = domain
     descriptions = _as_actions(descriptions, actions)
     skills = {name: b.skill for name, b in (actions or {}).items()}
     problems = [p for action in model.actions.values()
@@ -250,7 +247,7 @@ def check_domain(domain: Any, descriptions: Iterable[SkillDescription],
     return problems
 
 
-def _check_action(model: DomainModel, action: Any, descriptions: list[SkillDescription],
+def _check_action(model: Domain, action: Any, descriptions: list[SkillDescription],
                   skills: Mapping[str, str]) -> list[str]:
     where = f"action {action.name}"
     skill = next((d for d in descriptions if d.name == action.name), None)
@@ -259,7 +256,7 @@ def _check_action(model: DomainModel, action: Any, descriptions: list[SkillDescr
     label = skills.get(skill.name, skill.name)  # the skill's own name, for an action the table renames
     problems: list[str] = []
     objects = {o.name: o.type for o in skill.objects}
-    parameters = {v.lstrip("?"): t for v, t in action.parameters}
+    parameters = dict(action.parameters)
     for missing in sorted(set(objects) - set(parameters)):
         problems.append(f"{where}: skill object {missing!r} is not a parameter of the action")
     for extra in sorted(set(parameters) - set(objects)):
@@ -271,7 +268,7 @@ def _check_action(model: DomainModel, action: Any, descriptions: list[SkillDescr
         elif not model.is_a(parameters[variable], objects[variable]):
             problems.append(f"{where}: ?{variable} is a {parameters[variable]} in the domain, "
                             f"but the skill's object is a {objects[variable]}")
-    effects = {_effect_text(e) for e in action.effects}
+    effects = {effect_text(e) for e in action.all_effects}
     for kind, in_domain, in_skill in (("precondition", set(conjuncts(action.precondition)), skill.preconditions),
                                       ("effect", effects, skill.effects)):
         skill_set = {str(x).lower() for x in (skill.parsed_preconditions() if kind == "precondition"
@@ -283,38 +280,30 @@ def _check_action(model: DomainModel, action: Any, descriptions: list[SkillDescr
     return problems
 
 
-def conjuncts(node: tuple) -> list[str]:
+def conjuncts(node: Formula) -> list[str]:
     """The conjuncts of a formula as PDDL text (one for a formula that is no conjunction)."""
-    if node[0] == "and":
-        return [text for part in node[1] for text in conjuncts(part)]
-    return [] if node[0] == "true" else [to_pddl(node)]
+    if node.op == "and":
+        return [text for part in node.children for text in conjuncts(part)]
+    return [] if node.op == "true" else [str(node)]
 
 
-def _effect_text(effect: Any) -> str:
-    text = to_pddl(effect.atom) if effect.add else f"(not {to_pddl(effect.atom)})"
-    if effect.condition != ("true",):
-        text = f"(when {to_pddl(effect.condition)} {text})"
-    if effect.variables:
-        text = f"(forall ({' '.join(f'{v} - {t}' for v, t in effect.variables)}) {text})"
-    return text
-
-
-def _check_predicates(model: DomainModel, parents: Mapping[str, str | None]) -> list[str]:
+def _check_predicates(model: Domain, parents: Mapping[str, str | None]) -> list[str]:
     """Each predicate's argument types against the types the domain's actions use it with."""
     uses: dict[str, list[tuple[str, ...]]] = {}
     for action in model.actions.values():
-        types = dict(action.parameters) | model.constants
-        for node, bound in _atoms(action.precondition, types):
-            uses.setdefault(node[1], []).append(tuple(bound.get(a, "object") for a in node[2]))
-        for effect in action.effects:
+        types = {f"?{v}": t for v, t in action.parameters} | model.constants
+        for literal, bound in _atoms(action.precondition, types):
+            uses.setdefault(literal.predicate, []).append(tuple(bound.get(a, "object") for a in literal.arguments))
+        for effect in action.all_effects:
             inner = types | dict(effect.variables)
-            for node, bound in [*_atoms(effect.condition, inner), (effect.atom, inner)]:
-                uses.setdefault(node[1], []).append(tuple(bound.get(a, "object") for a in node[2]))
+            for literal, bound in [*_atoms(effect.condition, inner), (effect.literal, inner)]:
+                uses.setdefault(literal.predicate, []).append(tuple(bound.get(a, "object") for a in literal.arguments))
     problems = []
     for predicate, found in sorted(uses.items()):
-        declared = model.predicates.get(predicate)
+        known = model.predicates.get(predicate)
+        declared = known.types if known is not None else None
         if declared is None or any(len(u) != len(declared) for u in found):
-            continue  # equality, or an arity tarski has refused already
+            continue  # an arity tarski has refused already
         for index, (have, column) in enumerate(zip(declared, zip(*found, strict=True), strict=True), 1):
             wanted = common_type(column, parents)
             if have != wanted:
@@ -324,25 +313,21 @@ def _check_predicates(model: DomainModel, parents: Mapping[str, str | None]) -> 
     return problems
 
 
-def _atoms(node: tuple, types: Mapping[str, str]):
-    """(atom, the types of the variables in scope) for every atom of a formula."""
-    kind = node[0]
-    if kind == "atom":
-        if node[1] != "=":
-            yield node, types
-    elif kind == "not":
-        yield from _atoms(node[1], types)
-    elif kind in ("and", "or"):
-        for part in node[1]:
+def _atoms(node: Formula, types: Mapping[str, str]):
+    """(atom's literal, the types of the variables in scope) for every atom of a formula (not ``=``)."""
+    if node.op == "atom":
+        yield node.atom_literal, types
+    elif node.op in ("forall", "exists"):
+        yield from _atoms(node.children[0], dict(types) | dict(node.variables))
+    else:
+        for part in node.children:
             yield from _atoms(part, types)
-    elif kind in ("forall", "exists"):
-        yield from _atoms(node[2], dict(types) | dict(node[1]))
 
 
-def skills_outside(domain: Any, descriptions: Iterable[SkillDescription],
+def skills_outside(domain: Domain, descriptions: Iterable[SkillDescription],
                    actions: Mapping[str, ActionBinding] | None = None) -> list[str]:
     """Planning skills that are no action of the domain (not wrong: just not planned with)."""
-    declared = {name.lower() for name in as_model(domain).actions}
+    declared = {name.lower() for name in domain.actions}
     used = {b.skill for name, b in (actions or {}).items() if name.lower() in declared}
     return sorted(d.name for d in planning_skills(descriptions) if d.name not in used and d.name not in declared)
 

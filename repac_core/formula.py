@@ -148,6 +148,21 @@ def ground(formula: Formula, binding: Mapping[str, str], objects_of: ObjectsOfTy
     return formula
 
 
+def bound(formula: Formula, binding: Mapping[str, str]) -> Formula:
+    """``formula`` with its free variables replaced by ``binding``, nothing simplified (to print a
+    lifted formula at one step of a plan)."""
+    op = formula.op
+    if op == "atom":
+        lit = formula.atom_literal
+        return Formula("atom", literal=Literal(lit.predicate, tuple(binding.get(a, a) for a in lit.arguments)))
+    if op == "=":
+        return Formula("=", terms=tuple(binding.get(t, t) for t in formula.terms))
+    if op in ("forall", "exists"):
+        names = {v for v, _ in formula.variables}
+        binding = {k: v for k, v in binding.items() if k not in names}
+    return Formula(op, tuple(bound(c, binding) for c in formula.children), variables=formula.variables)
+
+
 def holds(formula: Formula, present: Callable[[Atom], bool]) -> bool:
     """Whether a ground ``formula`` is true when ``present(atom)`` says which atoms are."""
     op = formula.op

@@ -1,18 +1,26 @@
-"""A PDDL domain as repac needs it, parsed with tarski (stage 3).
+"""PDDL domains and problems as repac keeps them, parsed with tarski (stage 3): repac's one reader.
 
-:class:`Domain` keeps what the knowledge base, the mission checker and the
-planner need: types with their parents, constants, predicates with argument
-types, actions with typed parameters, preconditions (the plain literals, and the
-whole formula with ``or``, ``not``, ``=``, ``forall``, ``exists``), effects (plain,
-and conditional ``when`` / ``forall`` ones), the requirements the domain declares
-and the ones its constructs need (``features``). Nothing is silently dropped: a
-construct repac cannot represent (numeric fluents, derived predicates, durative
-actions) is an error naming the file, the line and the token. It also writes PDDL
-problem files.
+:class:`Domain` keeps the whole of a domain, for every user: the knowledge base,
+the mission checker and the planner (with the backends' capability checks), the
+plan validator (:mod:`repac_core.validate`) and ``repac domain diff`` / ``check``.
+It holds types with their parents, constants, predicates with argument types,
+actions with typed parameters, preconditions (the plain literals, and the whole
+:class:`~repac_core.formula.Formula` with ``or``, ``not``, ``=``, ``forall``,
+``exists``), effects (plain, and conditional ``when`` / ``forall`` ones), the
+requirements the domain declares and the ones its constructs need
+(``features``). :func:`read_task` reads a problem of it (:class:`Problem`).
+
+Nothing is silently dropped: what repac cannot represent (numeric fluents,
+derived predicates, ``either`` types, durative actions) and malformed PDDL are a
+:class:`PDDLError` naming the file, the line and the token. Action costs
+(``(:functions (total-cost))``) are read for Fast Downward, which takes them from
+the domain's text. Names are lower case (PDDL is case-insensitive; tarski
+lower-cases its input). It also writes PDDL problem files.
 """
 
 from __future__ import annotations
 
+import itertools
 import re
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -20,7 +28,17 @@ from pathlib import Path
 
 from .description import Literal
 from .errors import PlanningError
-from .formula import FALSE, TRUE, Formula, as_literal, as_literals, atom, conjuncts, requirements
+from .formula import FALSE, TRUE, Formula, as_literal, as_literals, atom, conjunction, conjuncts, requirements
+
+
+class PDDLError(PlanningError):
+    """A PDDL file is malformed or uses what repac does not support; names file, line and token."""
+
+    def __init__(self, source: str, problem: str, line: int | None = None, token: str | None = None) -> None:
+        self.source, self.problem, self.line, self.token = source, problem, line, token
+        where = f"{source}:{line}" if line else source
+        near = f" (at {token!r})" if token else ""
+        super().__init__(f"{where}: {problem}{near}")
 
 
 @dataclass(frozen=True)
@@ -63,6 +81,16 @@ class Action:
         """A conjunction of literals as precondition and only plain effects."""
         return not self.conditional and as_literals(self.precondition) is not None
 
+    @property
+    def all_effects(self) -> tuple[Effect, ...]:
+        """Every effect as an :class:`Effect`, the plain ones first (condition true, no variables)."""
+        return (*(Effect(literal) for literal in self.effects), *self.conditional)
+
+    @property
+    def signature(self) -> str:
+        """The parameters as PDDL writes them: ``?brick - brick ?location - area``."""
+        return " ".join(f"?{v} - {t}" for v, t in self.parameters)
+
 
 @dataclass(frozen=True)
 class Domain:
@@ -82,49 +110,12 @@ class Domain:
 
     @classmethod
     def read(cls, path: str | Path) -> Domain:
-        """Parse a domain file; errors name the file."""
-        path = Path(path)
-        try:
-            text = path.read_text(encoding="utf-8")
-        except OSError as error:
-            raise PlanningError(f"{path}: cannot read the PDDL domain: {error.strerror or error}") from error
-        return cls.parse(text, str(path))
+        """Parse a domain file; a :class:`PDDLError` names the file, line and token of what is wrong."""
+        return cls.parse(_read_text(path, "domain"), str(path))
 
     @classmethod
     def parse(cls, text: str, source: str = "<domain>") -> Domain:
-        from tarski.io import PDDLReader  # stage 3 only
-
-        undeclared = undeclared_parent_types(text)
-        if undeclared:  # tarski (and pyperplan) refuse these; say so plainly
-            raise PlanningError(f"{source}: parent type(s) {', '.join(undeclared)} used in (:types ...) "
-                                "but not declared there (declare them, e.g. 'location - object')")
-        _refuse_unrepresentable(text, source)
-        reader = PDDLReader(raise_on_error=True, strict_with_requirements=False)
-        try:
-            reader.parse_domain_string(text)
-        except Exception as error:  # noqa: BLE001 - tarski raises many kinds; all mean "bad domain"
-            raise PlanningError(f"{source}: not a valid PDDL domain: {_located(error, text)}") from error
-        problem = reader.problem
-        language = problem.language
-        parents = {sort.name: parent.name if parent is not None else None
-                   for sort, parent in language.immediate_parent.items()
-                   if sort.name not in _NUMERIC}
-        predicates = {p.name: Predicate(p.name, tuple(s.name for s in p.sort))
-                      for p in language.predicates if not p.builtin}
-        constants = {c.name: c.sort.name for c in language.constants() if c.sort.name not in _NUMERIC}
-        actions: dict[str, Action] = {}
-        features: dict[str, str] = {}
-        for name, action in problem.actions.items():
-            where = f"in action {name} ({source}, line {_line_of(text, f'(:action {name}')})"
-            actions[name] = _action(action, where)
-            for requirement, construct in _action_features(actions[name], where).items():
-                features.setdefault(requirement, construct)
-        if re.search(r"\(\s*increase\s*\(\s*total-cost", text, flags=re.I):
-            features.setdefault(":action-costs", f"(increase (total-cost) ...) in {source}")
-        match = re.search(r"\(:requirements([^)]*)\)", text, flags=re.I)
-        requirements = frozenset(r.lower() for r in (match.group(1).split() if match else ()))
-        return cls(problem.domain_name, source, text, requirements, parents, predicates, actions, constants,
-                   features)
+        return _parse_domain(_reader(), text, source)
 
     # -- types -------------------------------------------------------------------
     def is_a(self, type_name: str, wanted: str) -> bool:
@@ -166,28 +157,73 @@ class Domain:
 
 
 _NUMERIC = ("Real", "Integer", "Natural", "number")
-#: Constructs of PDDL that tarski reads but repac cannot represent: refused, naming the line.
-_UNREPRESENTABLE = {":derived": "derived predicates", ":durative-action": "durative actions",
-                    "(:functions": "numeric fluents"}
 
 
-def _line_of(text: str, token: str, start: int = 0) -> int:
+def _read_text(path: str | Path, what: str) -> str:
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as error:
+        raise PDDLError(str(path), f"cannot read the PDDL {what}: {getattr(error, 'strerror', None) or error}"
+                        ) from error
+
+
+def _reader():
+    from tarski.io import PDDLReader  # stage 3 only
+
+    return PDDLReader(raise_on_error=True, strict_with_requirements=False)
+
+
+def _parse_domain(reader, text: str, source: str) -> Domain:
+    """The domain ``text`` parsed into ``reader`` (which a problem of it is parsed with next)."""
+    undeclared = undeclared_parent_types(text)
+    if undeclared:  # tarski (and pyperplan) refuse these; say so plainly
+        raise PDDLError(source, f"parent type(s) {', '.join(undeclared)} used in (:types ...) but not declared "
+                        "there (declare them, e.g. 'location - object')", _first_use(text, undeclared[0]))
+    _refuse_unsupported(text, source)
+    _parse(lambda: reader.parse_domain_string(text), text, source)
+    problem = reader.problem
+    language = problem.language
+    parents = {sort.name: parent.name if parent is not None else None
+               for sort, parent in language.immediate_parent.items()
+               if sort.name not in _NUMERIC}
+    predicates = {p.name: Predicate(p.name, tuple(s.name for s in p.sort))
+                  for p in language.predicates if not p.builtin}
+    constants = {c.name: c.sort.name for c in language.constants() if c.sort.name not in _NUMERIC}
+    actions: dict[str, Action] = {}
+    features: dict[str, str] = {}
+    for name, action in problem.actions.items():
+        where = f"in action {name} ({source}, line {_line_of_token(text, f'(:action {name}')})"
+        actions[name] = _action(action, where)
+        for requirement, construct in _action_features(actions[name], where).items():
+            features.setdefault(requirement, construct)
+    if re.search(r"\(\s*increase\s*\(\s*total-cost", text, flags=re.I):
+        features.setdefault(":action-costs", f"(increase (total-cost) ...) in {source}")
+    match = re.search(r"\(:requirements([^)]*)\)", _strip_comments(text), flags=re.I)
+    requirements_ = frozenset(r.lower() for r in (match.group(1).split() if match else ()))
+    return Domain(problem.domain_name, source, text, requirements_, parents, predicates, actions, constants, features)
+
+
+def _line_of_token(text: str, token: str, start: int = 0) -> int:
     """The 1-based line of the first ``token`` at or after ``start`` (1 when it cannot be found)."""
     index = text.lower().find(token.lower(), start)
     return text.count("\n", 0, index) + 1 if index >= 0 else 1
 
 
-def _refuse_unrepresentable(text: str, source: str) -> None:
-    code = re.sub(r";[^\n]*", lambda m: " " * len(m.group()), text)  # comments out, offsets kept
-    for token, what in _UNREPRESENTABLE.items():
-        index = code.lower().find(token)
-        if index < 0:
-            continue
-        if token == "(:functions" and re.fullmatch(r"\(:functions\s*\(total-cost\)\s*(-\s*number\s*)?\)",
-                                                   _balanced(code, index), flags=re.I):
-            continue  # action costs: Fast Downward reads them from the domain text, which is passed on
-        raise PlanningError(f"{source}, line {code.count(chr(10), 0, index) + 1}: {token!r}: {what} are not "
-                            "supported by repac's PDDL reader")
+_UNSUPPORTED = ((r"\(\s*:functions\b", "numeric fluents ((:functions ...)) are not supported"),
+                (r"\(\s*:derived\b", "derived predicates ((:derived ...)) are not supported"),
+                (r"\(\s*either\b", "'either' types are not supported"),
+                (r"\(\s*:durative-action\b", "durative actions are not supported"))
+
+
+def _refuse_unsupported(text: str, source: str) -> None:
+    clean = _strip_comments(text)
+    for pattern, problem in _UNSUPPORTED:
+        for match in re.finditer(pattern, clean, flags=re.I):
+            if problem.startswith("numeric") and re.fullmatch(
+                    r"\(\s*:functions\s*\(\s*total-cost\s*\)\s*(-\s*number\s*)?\)",
+                    _balanced(clean, match.start()), flags=re.I):
+                continue  # action costs: Fast Downward reads them from the domain text, which is passed on
+            raise PDDLError(source, problem, _line_of(clean, match.start()), match.group(0).lstrip("( \t\n"))
 
 
 def _balanced(text: str, start: int) -> str:
@@ -199,20 +235,85 @@ def _balanced(text: str, start: int) -> str:
     return text[start:]
 
 
-def _located(error: Exception, text: str) -> str:
-    """tarski's message, with the line of the element it names when it names one."""
+def _parse(parse, text: str, source: str) -> None:
+    from tarski.errors import TarskiError
+    from tarski.io._fstrips.reader import ParsingError, UnsupportedLanguageFeature
+
+    try:
+        parse()
+    except ParsingError as error:
+        raise _syntax_error(str(error), text, source) from error
+    except UnsupportedLanguageFeature as error:
+        raise PDDLError(source, f"not supported: {error}") from error
+    except (TarskiError, SyntaxError) as error:
+        raise _semantic_error(error, text, source) from error
+    except Exception as error:  # noqa: BLE001 - tarski's visitors raise plain errors on odd input
+        raise PDDLError(source, f"not valid PDDL: {type(error).__name__}: {error}") from error
+
+
+def _syntax_error(message: str, text: str, source: str) -> PDDLError:
+    """tarski's ANTLR messages read 'line L:C what at input 'TOKEN''."""
+    match = re.match(r"line (\d+):(\d+) (.*)", message, flags=re.S)
+    if match is None:
+        return PDDLError(source, f"malformed PDDL: {message}")
+    line, column, what = int(match.group(1)), int(match.group(2)), match.group(3).strip()
+    quoted = re.search(r"(?:input|at:) '([^']*)'", what)
+    token = quoted.group(1) if quoted else _token_at(text, line, column)
+    return PDDLError(source, f"malformed PDDL, column {column + 1}: {what}", line, token)
+
+
+def _token_at(text: str, line: int, column: int) -> str | None:
+    lines = text.splitlines()
+    if not 0 < line <= len(lines):
+        return None
+    found = re.match(r"\(|\)|[^\s()]+", lines[line - 1][column:])
+    return found.group(0) if found else None
+
+
+def _semantic_error(error: Exception, text: str, source: str) -> PDDLError:
+    """Undefined names and arity mismatches carry no position: find the first use in the text."""
     message = str(error)
-    name = getattr(error, "name", None)
-    if name is None:
-        found = re.search(r"applying element (\S+?)/\d+", message)  # ArityMismatch
-        name = found.group(1) if found else None
-    if name is None or "line " in message:
-        return message
-    body = text.lower().find("(:action")
-    pattern = re.compile(rf"[(\s]{re.escape(str(name).lower())}[\s)]")
-    found = pattern.search(text.lower(), max(body, 0))
-    line = text.count("\n", 0, found.start()) + 1 if found else None
-    return f"line {line}: {message} (token {name!r})" if line else message
+    name = re.search(r'Undefined element "([^"]+)"', message)
+    kind = type(error).__name__
+    if name:
+        token = name.group(1)
+        what = {"UndefinedPredicate": "unknown predicate", "UndefinedConstant": "unknown object",
+                "UndefinedVariable": "undeclared variable", "UndefinedSort": "unknown type"}.get(kind, "unknown name")
+        return PDDLError(source, f"{what} {token!r}", _first_use(text, token), token)
+    duplicate = re.search(r'Duplicate definition of element "([^"]+)"', message)
+    if duplicate:
+        token = duplicate.group(1)
+        return PDDLError(source, f"{token!r} is declared twice", _first_use(text, token, nth=2), token)
+    arity = re.search(r"applying element ([^\s/]+)/(\d+)", message)
+    if arity:
+        token, wanted = arity.group(1), int(arity.group(2))
+        return PDDLError(source, f"{token} takes {wanted} argument(s)", _wrong_arity_line(text, token, wanted), token)
+    return PDDLError(source, f"not valid PDDL: {message}")
+
+
+def _strip_comments(text: str) -> str:
+    return re.sub(r";[^\n]*", lambda m: " " * len(m.group(0)), text)
+
+
+def _line_of(text: str, offset: int) -> int:
+    return text.count("\n", 0, offset) + 1
+
+
+def _first_use(text: str, token: str, nth: int = 1) -> int | None:
+    """The line of the ``nth`` whole-word use of ``token`` (outside comments)."""
+    clean = _strip_comments(text)
+    uses = re.finditer(rf"(?<![\w?-]){re.escape(token)}(?![\w-])", clean, flags=re.I)
+    match = next(itertools.islice(uses, nth - 1, None), None)
+    return _line_of(clean, match.start()) if match else None
+
+
+def _wrong_arity_line(text: str, predicate: str, wanted: int) -> int | None:
+    clean = _strip_comments(text)
+    for match in re.finditer(rf"\(\s*{re.escape(predicate)}((?:\s+[^\s()]+)*)\s*\)", clean, flags=re.I):
+        arguments = match.group(1).split()
+        if "-" not in arguments and len(arguments) != wanted:  # a typed declaration is no use
+            return _line_of(clean, match.start())
+    return None
 
 
 def _term(term) -> str:  # tarski terms print as their names; variables keep the '?'
@@ -233,7 +334,7 @@ def _formula(formula, where: str) -> Formula:
         if formula.predicate.builtin:
             if str(formula.predicate.name) in ("=", "BuiltinPredicateSymbol.EQ") and len(terms) == 2:
                 return Formula("=", terms=terms)
-            raise PlanningError(f"{where}: the comparison {formula} is not supported")
+            raise PDDLError(where, f"the comparison {formula} is not supported")
         return atom(formula.predicate.name, terms)
     if isinstance(formula, CompoundFormula):
         children = tuple(_formula(sub, where) for sub in formula.subformulas)
@@ -247,22 +348,25 @@ def _formula(formula, where: str) -> Formula:
         variables = tuple((_term(v), v.sort.name) for v in formula.variables)
         op = "forall" if formula.quantifier is Quantifier.Forall else "exists"
         return Formula(op, (_formula(formula.formula, where),), variables=variables)
-    raise PlanningError(f"{where}: the formula {formula} is not supported")
+    raise PDDLError(where, f"the formula {formula} is not supported")
 
 
-def _effects(effect, where: str, variables: tuple[tuple[str, str], ...] = ()) -> list[Effect]:
+def _effects(effect, where: str, variables: tuple[tuple[str, str], ...] = (), condition: Formula = TRUE
+             ) -> list[Effect]:
+    """The add and delete effects under ``effect``, each with the conjunction of the ``when``
+    conditions around it and the variables of the ``forall`` ones."""
     from tarski.fstrips import AddEffect, DelEffect, UniversalEffect
 
+    own = _formula(getattr(effect, "condition", None), where)
+    both = conjunction((condition, own))
     if isinstance(effect, UniversalEffect):
         inner = tuple((_term(v), v.sort.name) for v in effect.variables)
-        if not isinstance(effect.condition, type(None)) and _formula(effect.condition, where).op != "true":
-            raise PlanningError(f"{where}: a condition on a forall effect is not supported: {effect}")
-        return [e for sub in effect.effects for e in _effects(sub, where, variables + inner)]
+        return [e for sub in effect.effects for e in _effects(sub, where, variables + inner, both)]
     if isinstance(effect, AddEffect | DelEffect):
         atom_ = effect.atom
         literal = Literal(atom_.predicate.name, tuple(_term(t) for t in atom_.subterms), isinstance(effect, DelEffect))
-        return [Effect(literal, _formula(effect.condition, where), variables)]
-    raise PlanningError(f"{where}: the effect {effect} is not supported (only add, delete, when and forall)")
+        return [Effect(literal, both, variables)]
+    raise PDDLError(where, f"the effect {effect} is not supported (only add, delete, when and forall)")
 
 
 def _action(action, where: str) -> Action:
@@ -286,6 +390,102 @@ def _action_features(action: Action, where: str) -> dict[str, str]:
         for requirement, construct in requirements(effect.condition, where).items():
             found.setdefault(requirement, construct)
     return found
+
+
+# -- problems ------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Problem:
+    """A parsed PDDL problem of a :class:`Domain` (the plan validator's and ``repac plan``'s input)."""
+
+    name: str
+    source: str
+    objects: dict[str, str]  # name -> type, the domain's constants included
+    init: frozenset[tuple[str, ...]]  # ground atoms (predicate, argument, ...)
+    goal: Formula
+
+
+def read_domain(path: str | Path) -> Domain:
+    """:meth:`Domain.read`."""
+    return Domain.read(path)
+
+
+def parse_domain(text: str, source: str = "<domain>") -> Domain:
+    """:meth:`Domain.parse`."""
+    return Domain.parse(text, source)
+
+
+def read_task(domain_path: str | Path, problem_path: str | Path) -> tuple[Domain, Problem]:
+    """Parse a domain and a problem of it; errors name the file at fault, its line and the token."""
+    domain_text, problem_text = _read_text(domain_path, "domain"), _read_text(problem_path, "problem")
+    reader = _reader()
+    domain = _parse_domain(reader, domain_text, str(domain_path))
+    _check_domain_name(problem_text, str(problem_path), domain.name)
+    _refuse_unsupported(problem_text, str(problem_path))
+    text, aliases = _alias_type_named_objects(problem_text, set(domain.parents))
+    _parse(lambda: reader.parse_instance_string(text), problem_text, str(problem_path))
+    problem = reader.problem
+
+    def name(term) -> str:
+        text = _term(term)
+        return aliases.get(text, text)
+
+    objects = {aliases.get(c.name, c.name): c.sort.name for c in problem.language.constants()
+               if c.sort.name not in _NUMERIC}
+    init = frozenset((a.predicate.name, *(name(t) for t in a.subterms)) for a in problem.init.as_atoms()
+                     if hasattr(a, "predicate"))  # a function term = value (numeric init) is refused earlier
+    goal = _renamed(_formula(problem.goal, f"in the goal ({problem_path})"), aliases)
+    return domain, Problem(problem.name, str(problem_path), objects, init, goal)
+
+
+def _check_domain_name(text: str, source: str, name: str) -> None:
+    match = re.search(r"\(\s*:domain\s+([^\s()]+)", _strip_comments(text), flags=re.I)
+    if match is None:
+        raise PDDLError(source, "not a PDDL problem: no (:domain NAME)")
+    if match.group(1).lower() != name:
+        raise PDDLError(source, f"the problem is for domain {match.group(1)!r}, not {name!r}",
+                        _line_of(text, match.start(1)), match.group(1))
+
+
+def _alias_type_named_objects(text: str, types: set[str]) -> tuple[str, dict[str, str]]:
+    """PDDL allows an object named like a type (``gripper - gripper``), tarski does not (one namespace):
+    such objects get another name for tarski, given back in the problem (alias -> name)."""
+    clean = _strip_comments(text)
+    match = re.search(r"\(\s*:objects\b([^()]*)\)", clean, flags=re.I)
+    if match is None:
+        return text, {}
+    tokens = match.group(1).lower().split()
+    names = {t for i, t in enumerate(tokens) if t != "-" and (i == 0 or tokens[i - 1] != "-")}
+    clashes = sorted(names & types)
+    if not clashes:
+        return text, {}
+    aliases = {}
+    for clash in clashes:
+        alias = f"{clash}-object"
+        while alias in names or alias in types:
+            alias += "-"
+        aliases[alias] = clash
+    by_name = {clash: alias for alias, clash in aliases.items()}
+    pattern = re.compile(r"(?<![\w?-])(" + "|".join(map(re.escape, clashes)) + r")(?![\w-])", flags=re.I)
+
+    def swap(found: re.Match) -> str:
+        start = found.start()
+        while start > 0 and clean[start - 1].isspace():
+            start -= 1
+        is_type = clean[start - 1:start] == "-" or clean[max(0, start - 7):start].lower() == ":domain"
+        return found.group(0) if is_type else by_name[found.group(0).lower()]
+
+    return pattern.sub(swap, clean), aliases
+
+
+def _renamed(formula: Formula, aliases: dict[str, str]) -> Formula:
+    """``formula`` with the aliased object names given back."""
+    if not aliases:
+        return formula
+    if formula.op == "atom":
+        return atom(formula.atom_literal.predicate, (aliases.get(a, a) for a in formula.atom_literal.arguments))
+    if formula.op == "=":
+        return Formula("=", terms=tuple(aliases.get(t, t) for t in formula.terms))
+    return Formula(formula.op, tuple(_renamed(c, aliases) for c in formula.children), variables=formula.variables)
 
 
 def write_problem(domain: Domain, name: str, objects: dict[str, str], init: list[tuple[str, ...]],

@@ -29,7 +29,8 @@ from typing import TYPE_CHECKING, Any
 from .errors import NoPlanError, PlannerTimeout, PlanningError, RepacError
 
 if TYPE_CHECKING:  # the parser is built on every `repac` command: the PDDL reader loads when planning
-    from .pddl_model import DomainModel, ProblemModel
+    from .formula import Formula
+    from .pddl import Domain, Problem
     from .validate import Verdict
 
 BAD_INPUT, FAILED = 2, 3
@@ -70,7 +71,7 @@ def _report(verdict: Verdict) -> int:
 
 
 def _plan(manager: Any, args: argparse.Namespace) -> int:
-    from .pddl_model import read_task
+    from .pddl import read_task
     from .validate import parse_plan, validate
 
     if not args.timeout > 0:
@@ -133,7 +134,7 @@ def _supported(requirements: frozenset[str]) -> set[str]:
     return flags
 
 
-def check_constructs(domain: DomainModel, problem: ProblemModel, backend: Any) -> None:
+def check_constructs(domain: Domain, problem: Problem, backend: Any) -> None:
     """Refuse, before the backend runs, a requirement it lacks, declared or only used (naming where)."""
     supported = _supported(frozenset(backend.requirements))
     declared = sorted(_supported(domain.requirements) - supported - {":action-costs"})
@@ -146,40 +147,38 @@ def check_constructs(domain: DomainModel, problem: ProblemModel, backend: Any) -
                                 f"(it supports {', '.join(sorted(backend.requirements))})")
 
 
-def used_requirements(domain: DomainModel, problem: ProblemModel) -> list[tuple[str, str]]:
+def used_requirements(domain: Domain, problem: Problem) -> list[tuple[str, str]]:
     """(requirement, where it is used) for each construct beyond STRIPS the domain and problem use."""
-    from .pddl_model import to_pddl
-
     found: list[tuple[str, str]] = []
     if any(t != "object" for t in domain.parents):
         found.append((":typing", f"{domain.source}: the types"))
     formulas = [(f"{domain.source}: action {a.name}: precondition", a.precondition) for a in domain.actions.values()]
     formulas += [(f"{domain.source}: action {a.name}: when-condition", e.condition)
-                 for a in domain.actions.values() for e in a.effects]
+                 for a in domain.actions.values() for e in a.conditional]
     formulas.append((f"{problem.source}: goal", problem.goal))
     for where, node in formulas:
         for requirement, part in _constructs(node):
-            found.append((requirement, f"{where} {to_pddl(part)}"))
+            found.append((requirement, f"{where} {part}"))
     for action in domain.actions.values():
-        for effect in action.effects:
-            if effect.variables or effect.condition != ("true",):
+        for effect in action.conditional:
+            if effect.variables or effect.condition.op != "true":
                 found.append((":conditional-effects", f"{domain.source}: action {action.name}: a "
                               f"{'universal' if effect.variables else 'conditional'} effect"))
     return found
 
 
-def _constructs(node: tuple):
-    kind = node[0]
-    if kind == "not":
+def _constructs(node: Formula):
+    op = node.op
+    if op == "not":
         yield (":negative-preconditions", node)
-        yield from _constructs(node[1])
-    elif kind == "atom" and node[1] == "=":
+        yield from _constructs(node.children[0])
+    elif op == "=":
         yield (":equality", node)
-    elif kind in ("and", "or"):
-        if kind == "or":
+    elif op in ("and", "or"):
+        if op == "or":
             yield (":disjunctive-preconditions", node)
-        for part in node[1]:
+        for part in node.children:
             yield from _constructs(part)
-    elif kind in ("forall", "exists"):
-        yield (":universal-preconditions" if kind == "forall" else ":existential-preconditions", node)
-        yield from _constructs(node[2])
+    elif op in ("forall", "exists"):
+        yield (":universal-preconditions" if op == "forall" else ":existential-preconditions", node)
+        yield from _constructs(node.children[0])

@@ -3,7 +3,7 @@
 Why here and not an external tool: repac plans with several backends and writes
 its own domains (``repac domain generate``), and a plan is only as good as the
 check that it reaches the goal from the initial state. tarski parses the domain
-and the problem (:mod:`repac_core.pddl_model`); this module evaluates formulas
+and the problem (:mod:`repac_core.pddl`, repac's one reader); this module evaluates formulas
 and applies effects itself, on a set of ground atoms (closed world).
 
 Supported: STRIPS, typing (a type hierarchy; an argument must be of its
@@ -18,7 +18,7 @@ conditions of its ``when`` effects) is evaluated in the state before the step;
 then its deletes are applied, then its adds (an atom both deleted and added
 ends true).
 
-Limits, each refused with a :class:`~repac_core.pddl_model.PDDLError` naming
+Limits, each refused with a :class:`~repac_core.pddl.PDDLError` naming
 the file, line and token rather than giving a wrong verdict: numeric fluents
 and action costs (``:functions``, ``increase``, numeric comparisons), derived
 predicates (``:derived``), ``either`` types, durative actions. Plans are
@@ -35,7 +35,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .errors import PlanningError
-from .pddl_model import ActionModel, DomainModel, Formula, ProblemModel, read_task, to_pddl
+from .formula import Formula, bound
+from .pddl import Action, Domain, PDDLError, Problem, read_task
 
 State = frozenset  # of ground atoms (predicate, argument, ...)
 
@@ -75,7 +76,7 @@ class Verdict:
 _STEP = re.compile(r"^(?:\d+(?:\.\d+)?\s*:\s*)?\(([^()]*)\)\s*(?:\[[^\]]*\])?\s*(?:;.*)?$")
 
 
-def parse_plan(text: str, domain: DomainModel, problem: ProblemModel, source: str = "<plan>") -> list[Step]:
+def parse_plan(text: str, domain: Domain, problem: Problem, source: str = "<plan>") -> list[Step]:
     """The steps of a plan file; a :class:`PlanFileError` names the first line that is no step of this
     domain and problem (unknown action or object, wrong number of arguments)."""
     steps: list[Step] = []
@@ -91,15 +92,14 @@ def parse_plan(text: str, domain: DomainModel, problem: ProblemModel, source: st
     return steps
 
 
-def _checked_step(step: Step, domain: DomainModel, problem: ProblemModel, source: str) -> Step:
+def _checked_step(step: Step, domain: Domain, problem: Problem, source: str) -> Step:
     action = domain.actions.get(step.action)
     if action is None:
         raise PlanFileError(source, step.line, f"unknown action {step.action!r} "
                             f"(the domain {domain.name!r} has: {', '.join(sorted(domain.actions))})")
     if len(step.arguments) != len(action.parameters):
-        signature = " ".join(f"{v} - {t}" for v, t in action.parameters)
         raise PlanFileError(source, step.line, f"{step}: {action.name} takes {len(action.parameters)} "
-                            f"argument(s) ({signature}), got {len(step.arguments)}")
+                            f"argument(s) ({action.signature}), got {len(step.arguments)}")
     for argument in step.arguments:
         if argument not in problem.objects:
             raise PlanFileError(source, step.line, f"{step}: unknown object {argument!r} "
@@ -107,7 +107,7 @@ def _checked_step(step: Step, domain: DomainModel, problem: ProblemModel, source
     return step
 
 
-def read_plan(path: str | Path, domain: DomainModel, problem: ProblemModel) -> list[Step]:
+def read_plan(path: str | Path, domain: Domain, problem: Problem) -> list[Step]:
     try:
         text = Path(path).read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as error:
@@ -118,16 +118,25 @@ def read_plan(path: str | Path, domain: DomainModel, problem: ProblemModel) -> l
 def validate_files(plan: str | Path, domain: str | Path, problem: str | Path) -> Verdict:
     """Read the three files and validate; bad input raises (PDDLError, PlanFileError)."""
     domain_model, problem_model = read_task(domain, problem)
+    costs = domain_model.features.get(":action-costs")
+    if costs:  # the reader keeps them for Fast Downward; the validator has no numbers
+        raise PDDLError(domain_model.source, f"action costs are not supported by the validator: {costs}",
+                        _line_of_costs(domain_model.text), ":functions")
     return validate(domain_model, problem_model, read_plan(plan, domain_model, problem_model))
 
 
-def validate(domain: DomainModel, problem: ProblemModel, steps: Sequence[Step]) -> Verdict:
+def _line_of_costs(text: str) -> int | None:
+    found = re.search(r"\(\s*:functions\b", re.sub(r";[^\n]*", "", text), flags=re.I)
+    return text.count("\n", 0, found.start()) + 1 if found else None
+
+
+def validate(domain: Domain, problem: Problem, steps: Sequence[Step]) -> Verdict:
     """Run ``steps`` from the problem's initial state; the first failure is named."""
     world = World(domain, problem)
     state = State(problem.init)
     for step in steps:
         action = domain.actions[step.action]
-        binding = dict(zip((v for v, _ in action.parameters), step.arguments, strict=True))
+        binding = dict(zip((f"?{v}" for v, _ in action.parameters), step.arguments, strict=True))
         wrong = world.type_problem(action, step)
         if wrong:
             return Verdict(False, len(steps), f"step {step.index} {step} (line {step.line}): {wrong}", step,
@@ -148,15 +157,15 @@ def validate(domain: DomainModel, problem: ProblemModel, steps: Sequence[Step]) 
 class World:
     """Formulas evaluated, and effects applied, on sets of ground atoms of one problem."""
 
-    def __init__(self, domain: DomainModel, problem: ProblemModel) -> None:
+    def __init__(self, domain: Domain, problem: Problem) -> None:
         self.domain, self.objects = domain, problem.objects
         self.by_type = {t: sorted(o for o, kind in problem.objects.items() if domain.is_a(kind, t))
                         for t in domain.parents}
 
-    def type_problem(self, action: ActionModel, step: Step) -> str | None:
+    def type_problem(self, action: Action, step: Step) -> str | None:
         for (variable, wanted), value in zip(action.parameters, step.arguments, strict=True):
             if not self.domain.is_a(self.objects[value], wanted):
-                return f"{value} is a {self.objects[value]}, but {variable} of {action.name} must be a {wanted}"
+                return f"{value} is a {self.objects[value]}, but ?{variable} of {action.name} must be a {wanted}"
         return None
 
     def instances(self, variables: Iterable[tuple[str, str]]) -> Iterable[dict[str, str]]:
@@ -165,41 +174,44 @@ class World:
             yield dict(zip(names, values, strict=True))
 
     def holds(self, node: Formula, state: State, binding: dict[str, str]) -> bool:
-        kind = node[0]
-        if kind == "atom":
-            arguments = tuple(binding.get(a, a) for a in node[2])
-            return arguments[0] == arguments[1] if node[1] == "=" else (node[1], *arguments) in state
-        if kind == "not":
-            return not self.holds(node[1], state, binding)
-        if kind == "and":
-            return all(self.holds(f, state, binding) for f in node[1])
-        if kind == "or":
-            return any(self.holds(f, state, binding) for f in node[1])
-        if kind in ("forall", "exists"):
-            test = all if kind == "forall" else any
-            return test(self.holds(node[2], state, {**binding, **i}) for i in self.instances(node[1]))
-        return kind == "true"
+        op = node.op
+        if op == "atom":
+            literal = node.atom_literal
+            return (literal.predicate, *(binding.get(a, a) for a in literal.arguments)) in state
+        if op == "=":
+            left, right = (binding.get(t, t) for t in node.terms)
+            return left == right
+        if op == "not":
+            return not self.holds(node.children[0], state, binding)
+        if op == "and":
+            return all(self.holds(f, state, binding) for f in node.children)
+        if op == "or":
+            return any(self.holds(f, state, binding) for f in node.children)
+        if op in ("forall", "exists"):
+            test = all if op == "forall" else any
+            return test(self.holds(node.children[0], state, {**binding, **i}) for i in self.instances(node.variables))
+        return op == "true"
 
     def why_not(self, node: Formula, state: State, binding: dict[str, str]) -> str:
         """The ground literal (or the smallest formula) that makes the false ``node`` false."""
-        kind = node[0]
-        if kind == "and":
-            first = next(f for f in node[1] if not self.holds(f, state, binding))
+        if node.op == "and":
+            first = next(f for f in node.children if not self.holds(f, state, binding))
             return self.why_not(first, state, binding)
-        if kind == "forall":
-            for instance in self.instances(node[1]):
+        if node.op == "forall":
+            for instance in self.instances(node.variables):
                 inner = {**binding, **instance}
-                if not self.holds(node[2], state, inner):
-                    return self.why_not(node[2], state, inner)
-        return to_pddl(node, binding)
+                if not self.holds(node.children[0], state, inner):
+                    return self.why_not(node.children[0], state, inner)
+        return str(bound(node, binding))
 
-    def successor(self, action: ActionModel, binding: dict[str, str], state: State) -> State:
+    def successor(self, action: Action, binding: dict[str, str], state: State) -> State:
         adds: set[tuple[str, ...]] = set()
         deletes: set[tuple[str, ...]] = set()
-        for effect in action.effects:
+        for effect in action.all_effects:
             for instance in self.instances(effect.variables):
                 inner = {**binding, **instance}
                 if self.holds(effect.condition, state, inner):
-                    atom = (effect.atom[1], *(inner.get(a, a) for a in effect.atom[2]))
-                    (adds if effect.add else deletes).add(atom)
+                    literal = effect.literal
+                    atom = (literal.predicate, *(inner.get(a, a) for a in literal.arguments))
+                    (deletes if literal.negated else adds).add(atom)
         return State((state - deletes) | adds)

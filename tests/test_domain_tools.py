@@ -15,7 +15,7 @@ from repac_core.cli import build_parser
 from repac_core.domain_diff import diff_domains
 from repac_core.domain_tools import check_domain, generate_domain
 from repac_core.errors import PlanningError
-from repac_core.pddl_model import parse_domain, read_domain
+from repac_core.pddl import parse_domain, read_domain
 from repac_core.validate import validate_files
 
 LEGO = ROOT / "domains" / "lego"

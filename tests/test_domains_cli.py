@@ -91,7 +91,7 @@ def test_a_planner_timeout_exits_3_with_its_own_message(tmp_path):
     (("(:action place_brick", "(:action polish-brick :parameters (?b - brick) :precondition (brick-assembled ?b)"
       " :effect (not (brick-assembled ?b)))\n  (:action place_brick"), None,
      "action polish-brick: no installed skill is named 'polish-brick'"),
-    (("(gripper-free ?gripper))", "(gripper-free ?gripper)))"), None, r"domain.pddl: not a valid PDDL domain: line \d+"),
+    (("(gripper-free ?gripper))", "(gripper-free ?gripper)))"), None, r"domain.pddl:\d+: malformed PDDL"),
     (("(:requirements :strips :typing)", "(:requirements :strips :typing :fluents)"), None,
      r"does not support :fluents \(declared in \(:requirements"),
 ])

@@ -166,7 +166,7 @@ def test_the_action_table_generates_the_hyphenated_actions_from_the_skills():
     from repac_core.action_table import read_entries
     from repac_core.domain_diff import diff_domains
     from repac_core.domain_tools import generate_domain
-    from repac_core.pddl_model import parse_domain, read_domain
+    from repac_core.pddl import parse_domain, read_domain
 
     manager = cell.manager()
     table = {**cell.ACTIONS, "take-from-conveyor": {**cell.ACTIONS["take-from-conveyor"], "types": {"c": "conveyor"}},

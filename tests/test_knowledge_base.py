@@ -119,7 +119,7 @@ def test_symbol_maps_are_checked_against_the_domain(domain):
 def test_bad_domains_are_refused_naming_the_file(tmp_path):
     broken = tmp_path / "broken.pddl"
     broken.write_text("(define (domain x) (:predicates (p ?a)) (:action a :parameters (?a) :effect (q ?a)))")
-    with pytest.raises(PlanningError, match="broken.pddl: not a valid PDDL domain"):
+    with pytest.raises(PlanningError, match="broken.pddl:1: malformed PDDL"):
         Domain.read(broken)
     with pytest.raises(PlanningError, match="missing.pddl: cannot read the PDDL domain"):
         Domain.read(tmp_path / "missing.pddl")

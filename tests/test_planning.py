@@ -182,7 +182,7 @@ def test_a_missing_backend_and_unsupported_requirements_are_named(tmp_path):
     with pytest.raises(RequirementError, match=r"negative.pddl: planner 'pyperplan' does not support "
                                                r":negative-preconditions \(declared in \(:requirements"):
         app.planner.check_backend(app.planner.backend("pyperplan"), negative)
-    with pytest.raises(PlanningError, match=r"types.pddl: parent type\(s\) location used in \(:types ...\) but not declared"):
+    with pytest.raises(PlanningError, match=r"types.pddl:\d+: parent type\(s\) location used in \(:types ...\) but not declared"):
         Domain.parse((PLANNING / "domain.pddl").read_text().replace("brick gripper location - object",
                                                                     "brick gripper - object"), "types.pddl")
     app.close()
@@ -259,12 +259,12 @@ def test_the_reader_keeps_every_construct_and_says_what_each_needs():
 
 @pytest.mark.parametrize(("text", "message"), [
     (ADL.replace("(:predicates", "(:functions (weight ?t - thing))\n  (:predicates"),
-     r"cell.pddl, line 5: '\(:functions': numeric fluents are not supported"),
+     r"cell.pddl:5: numeric fluents \(\(:functions ...\)\) are not supported \(at ':functions'\)"),
     (ADL.replace("(:action move", "(:derived (sealed) (open dock))\n  (:action move"),
-     r"cell.pddl, line 6: ':derived': derived predicates are not supported"),
-    (ADL.replace("(sealed))\n", "(seald))\n"), r"cell.pddl: not a valid PDDL domain: line 11: .*\(token 'seald'\)"),
-    (ADL.replace("(open ?to)", "(open ?to ?to)"), r"line 8: Arity mismatch .* \(token 'open'\)"),
-    (ADL.replace("(:action move", "(action move"), r"cell.pddl: not a valid PDDL domain: line 6:\d+"),
+     r"cell.pddl:6: derived predicates \(\(:derived ...\)\) are not supported \(at ':derived'\)"),
+    (ADL.replace("(sealed))\n", "(seald))\n"), r"cell.pddl:11: unknown predicate 'seald' \(at 'seald'\)"),
+    (ADL.replace("(open ?to)", "(open ?to ?to)"), r"cell.pddl:8: open takes 1 argument\(s\) \(at 'open'\)"),
+    (ADL.replace("(:action move", "(action move"), r"cell.pddl:6: malformed PDDL, column \d+"),
 ])
 def test_a_domain_repac_cannot_represent_is_refused_naming_line_and_token(text, message):
     with pytest.raises(PlanningError, match=message):

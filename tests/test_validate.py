@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 from support import ROOT
 
-from repac_core.pddl_model import PDDLError, read_domain, read_task
+from repac_core.pddl import PDDLError, read_domain, read_task
 from repac_core.validate import PlanFileError, parse_plan, validate, validate_files
 
 STRIPS = ROOT / "tests" / "data" / "strips"
