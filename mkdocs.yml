@@ -71,6 +71,7 @@ nav:
       - Testing skills: tutorials/testing-skills.md
       - A mission in your own domain: tutorials/mission-in-your-domain.md
       - Publishing and installing: tutorials/marketplace.md
+      - Serving a cell over zenoh: tutorials/zenoh.md
   - Guide:
       - The demo on the simulated cell: guide/demo.md
       - Skills and the control structure: guide/skills.md

@@ -12,6 +12,9 @@ a fresh working folder with its own virtual environment for shell commands:
   may fail only when the expected output says ``error`` or ``failed``;
 - a ```` ```text ```` block is what the Python block before it prints: it is compared
   with what that block printed (``...`` matches anything);
+- a hidden block (``<!-- invisible-code-block: python ... -->``) runs like a Python block;
+  what it appends to ``__page__.cleanups`` runs when the page ends, passed or failed (a
+  server the page started is stopped);
 - a ```` ```sh ```` block holds commands the suite cannot run inside itself (a nox
   session, a server that runs until stopped, the minutes-long demo): each of its lines
   must start with one of :data:`NOT_RUN`, where the reason is written down.
@@ -55,6 +58,10 @@ NOT_RUN = {
     "nox -s": "a nox session: `tests` is this suite, the others run for minutes",
     "mkdocs serve": "a server that runs until stopped (the build is tested below)",
     "repac market serve": "a server that runs until stopped (tests/test_market.py serves one)",
+    "MUJOCO_GL=egl python serve_cell.py": "a served cell runs until Ctrl-C: the hidden block after it starts it "
+                                          "as a subprocess, and the page stops it with Ctrl-C at its end",
+    "repac remote cell1 status --follow": "follows until Ctrl-C: the hidden block after it runs it in a "
+                                          "subprocess and checks what it printed",
     "MUJOCO_GL=egl repac demo": "the demo runs for minutes; nox -s demo and the cell plugin's tests run it",
     "MUJOCO_GL=egl jupyter lab": "a server; nox -s notebooks executes every notebook",
     "MUJOCO_GL=egl python -m pytest": "the test suite itself",
@@ -81,6 +88,7 @@ class Page:
         self.root = folder
         self.env_path: Path | None = None
         self.printed: str | None = None  # by the last Python block, for the text block after it
+        self.cleanups: list = []  # a page's hidden blocks add what must end with it (a server it started)
 
     def cd(self, where: str) -> None:
         """``$ cd DIR`` changes the folder of the later commands and Python blocks, as in a shell."""
@@ -89,6 +97,9 @@ class Page:
         sys.path.insert(0, str(self.folder))
 
     def close(self) -> None:
+        """Undo the page: its cleanups (last first, whether it passed or failed), its sys.path entries."""
+        while self.cleanups:
+            self.cleanups.pop()()
         for entry in list(sys.path):
             if entry.startswith(str(self.root)):
                 sys.path.remove(entry)
