@@ -1,6 +1,6 @@
-"""A robot machine set up from the marketplace alone, as the README's "Without nox" section says:
-the core is published into a marketplace, a fresh virtual environment made in an empty folder
-installs it with the README's one command (only the marketplace and a folder of the core's three
+"""A robot machine set up from the marketplace alone, as the install page's "From the marketplace"
+section says (docs/install.md): the core is published into a marketplace, a fresh virtual environment
+made in an empty folder installs it with that page's one command (only the marketplace and a folder of the core's three
 dependency wheels asked, whatever the machine's pip configuration adds), then
 ``repac market install`` brings a plugin and ``repac skills list`` shows its skill.
 
@@ -26,12 +26,12 @@ pytestmark = pytest.mark.slow
 CORE_DEPENDENCIES = ("pluggy>=1.5", "pyyaml>=6", "packaging>=23")  # as the core's pyproject.toml says
 
 
-def readme_robot_command() -> list[str]:
-    """The robot machine's install command, as the README's "Without nox" section writes it."""
-    text = (ROOT / "README.md").read_text(encoding="utf-8")
-    section = text.split("## Without nox", 1)[1].split("\n## ", 1)[0]
+def install_page_robot_command() -> list[str]:
+    """The robot machine's install command, as the install page's "From the marketplace" section writes it."""
+    text = (ROOT / "docs" / "install.md").read_text(encoding="utf-8")
+    section = text.split("## From the marketplace", 1)[1].split("\n## ", 1)[0]
     lines = [line for line in section.splitlines() if "--index-url SKILL_REPO_URL/simple" in line]
-    assert len(lines) == 1, "the README's Without nox section has one robot install command"
+    assert len(lines) == 1, "the install page's From the marketplace section has one robot install command"
     return shlex.split(lines[0].split("#", 1)[0])
 
 
@@ -68,7 +68,7 @@ def test_the_core_comes_from_the_marketplace_then_the_plugins(tmp_path, served):
     empty.mkdir()
     robot = Env(empty / "env")
     venv.create(robot.path, with_pip=True)
-    command = readme_robot_command()
+    command = install_page_robot_command()
     assert command[:3] == ["python3", "-m", "pip"] and "--isolated" in command
     with marketplace_url(index, served) as url:
         command = [str(robot.bin / "python"), *(a.replace("SKILL_REPO_URL", url).replace("WHEELS", str(wheels))

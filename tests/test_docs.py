@@ -58,6 +58,11 @@ NOT_RUN = {
     "nox -s": "a nox session: `tests` is this suite, the others run for minutes",
     "mkdocs serve": "a server that runs until stopped (the build is tested below)",
     "repac market serve": "a server that runs until stopped (tests/test_market.py serves one)",
+    "repac domain generate --name lego --config domains/": "the checkout's own files: tests/test_domain_tools.py "
+                                                         "generates the LEGO domain and diffs it",
+    "repac domain diff lego.pddl domains/": "the checkout's own files: tests/test_domain_tools.py diffs them",
+    "repac skills reuse lego=domains/lego/": "the checkout's own files, from its root (the figure is Fig. 6 of "
+                                           "the paper across the two applications)",
     "MUJOCO_GL=egl python serve_cell.py": "a served cell runs until Ctrl-C: the hidden block after it starts it "
                                           "as a subprocess, and the page stops it with Ctrl-C at its end",
     "repac remote cell1 status --follow": "follows until Ctrl-C: the hidden block after it runs it in a "
@@ -70,6 +75,7 @@ NOT_RUN = {
     ".venv/bin/python -m pip install": "the install page's commands need the package index; nox installs with the "
                                        "same pip call, and test_the_install_page_names_every_plugin checks the list",
     "MUJOCO_GL=egl .venv/bin/": "runs what the lines before installed",
+    ".venv/bin/ruff check": "the lint, which nox -s tests runs first (and this suite's ruff check, CI)",
     "python3 -m pip install --isolated": "a robot's install from a marketplace: tests/test_bootstrap.py runs it",
     "python3 -m pip download": "needs the package index: tests/test_bootstrap.py makes the same wheel folder",
     "repac market install repac-app-lego --index SKILL_REPO_URL": "the robot's next step: "
@@ -158,7 +164,7 @@ def _check_printed(example: Example) -> None:
 
 
 def _check_not_run(example: Example) -> None:
-    for line in str(example.parsed).splitlines():
+    for line in str(example.parsed).replace("\\\n", " ").splitlines():  # a line ending in a backslash goes on
         command = line.split("#")[0].strip()
         if command and not command.startswith(tuple(NOT_RUN)) and not command.startswith("-e "):
             raise AssertionError(f"{example.path}, line {example.line}: {command!r} is in a ```sh block, which "

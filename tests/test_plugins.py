@@ -104,13 +104,13 @@ def test_a_stage_1_application_loads_no_blackboard_kb_or_planner_code(plugin_ven
     assert result.stdout.strip() == "[]"
 
 
-def test_every_hook_is_documented_and_named_in_the_readme():
-    readme = (ROOT / "README.md").read_text()
+def test_every_hook_is_documented_and_named_in_the_plugins_guide():
+    readme = (ROOT / "docs" / "guide" / "plugins.md").read_text()
     hooks = [name for name, fn in inspect.getmembers(hookspecs, inspect.isfunction) if name.startswith("repac_")]
     assert len(hooks) >= 8
     for name in hooks:
         assert (getattr(hookspecs, name).__doc__ or "").strip(), f"{name} has no docstring"
-        assert f"`{name}" in readme, f"{name} is not in README.md"
+        assert f"`{name}" in readme, f"{name} is not in docs/guide/plugins.md"
 
 
 def test_the_hookspec_module_imports_nothing_heavy():

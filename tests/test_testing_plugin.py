@@ -1,8 +1,8 @@
-"""repac's pytest plugin, registered through the ``pytest11`` entry point, and the README's skill test.
+"""repac's pytest plugin, registered through the ``pytest11`` entry point, and the docs' skill test.
 
-The README's example (a composite skill on the ``move_linear`` primitive and its
-test on the simulated cell) is extracted from README.md and run as it stands, so
-the documentation cannot drift from what works.
+The example of the testing tutorial (a composite skill on the ``move_linear`` primitive
+and its test on the simulated cell, docs/tutorials/testing-skills.md) is extracted from
+the page and run as it stands, so the documentation cannot drift from what works.
 """
 
 from __future__ import annotations
@@ -26,12 +26,14 @@ def _pytest(project: Path, *args: str, cwd: Path | None = None) -> subprocess.Co
                           env=env, timeout=600)
 
 
-def readme_blocks(heading: str) -> dict[str, str]:
-    """The ```python blocks of a README section, keyed by the path in their first comment line."""
-    text = (ROOT / "README.md").read_text(encoding="utf-8")
+TUTORIAL = ROOT / "docs" / "tutorials" / "testing-skills.md"
+
+
+def page_blocks(heading: str) -> dict[str, str]:
+    """The ```python title="PATH" blocks of a section of the testing tutorial, keyed by PATH."""
+    text = TUTORIAL.read_text(encoding="utf-8")
     section = re.split(r"\n#{2,3} ", text.split(heading, 1)[1], maxsplit=1)[0]
-    blocks = re.findall(r"```python\n(.*?)```", section, flags=re.S)
-    return {re.match(r"# (\S+)", block).group(1): block for block in blocks}
+    return dict(re.findall(r'```python title="([^"]+)"\n(.*?)```', section, flags=re.S))
 
 
 def test_the_plugin_is_registered_through_a_pytest11_entry_point():
@@ -94,8 +96,8 @@ def test_its_fixtures_work_from_a_nested_folder_without_any_conftest(tmp_path):
     assert result.returncode == 0 and "2 passed" in result.stdout, result.stdout + result.stderr
 
 
-def test_the_readme_skill_test_passes_on_the_simulated_cell(tmp_path):
-    blocks = readme_blocks("### Testing a skill on the simulated cell")
+def test_the_tutorial_skill_test_passes_on_the_simulated_cell(tmp_path):
+    blocks = page_blocks("## The whole of it: a composite skill and its test")
     assert set(blocks) == {"my_skills/plugin.py", "tests/test_bob.py"}
     for relative, code in blocks.items():
         target = tmp_path / relative
