@@ -323,7 +323,7 @@ def add_commands(commands: Any) -> None:
     serve = sub.add_parser("serve", help="serve the index over HTTP on 127.0.0.1")
     serve.add_argument("--port", type=int, default=8765, help="port (default 8765; 0 picks a free one)")
     serve.add_argument("--host", default="127.0.0.1",
-                       help="address to bind (default 127.0.0.1: this machine only; see the README's Security)")
+                       help="address to bind (default 127.0.0.1: this machine only; see the marketplace guide's Security, docs/guide/marketplace.md)")
     serve.add_argument("--index", metavar="PATH", help=f"the index folder (default: ${INDEX_ENV}, else ./{DEFAULT_INDEX})")
     serve.set_defaults(handler=_serve)
 
