@@ -12,6 +12,9 @@ a fresh working folder with its own virtual environment for shell commands:
   may fail only when the expected output says ``error`` or ``failed``;
 - a ```` ```text ```` block is what the Python block before it prints: it is compared
   with what that block printed (``...`` matches anything);
+- a hidden block (``<!-- invisible-code-block: python ... -->``) runs like a Python block;
+  what it appends to ``__page__.cleanups`` runs when the page ends, passed or failed (a
+  server the page started is stopped);
 - a ```` ```sh ```` block holds commands the suite cannot run inside itself (a nox
   session, a server that runs until stopped, the minutes-long demo): each of its lines
   must start with one of :data:`NOT_RUN`, where the reason is written down.
@@ -55,6 +58,15 @@ NOT_RUN = {
     "nox -s": "a nox session: `tests` is this suite, the others run for minutes",
     "mkdocs serve": "a server that runs until stopped (the build is tested below)",
     "repac market serve": "a server that runs until stopped (tests/test_market.py serves one)",
+    "repac domain generate --name lego --config domains/": "the checkout's own files: tests/test_domain_tools.py "
+                                                         "generates the LEGO domain and diffs it",
+    "repac domain diff lego.pddl domains/": "the checkout's own files: tests/test_domain_tools.py diffs them",
+    "repac skills reuse lego=domains/lego/": "the checkout's own files, from its root (the figure is Fig. 6 of "
+                                           "the paper across the two applications)",
+    "MUJOCO_GL=egl python serve_cell.py": "a served cell runs until Ctrl-C: the hidden block after it starts it "
+                                          "as a subprocess, and the page stops it with Ctrl-C at its end",
+    "repac remote cell1 status --follow": "follows until Ctrl-C: the hidden block after it runs it in a "
+                                          "subprocess and checks what it printed",
     "MUJOCO_GL=egl repac demo": "the demo runs for minutes; nox -s demo and the cell plugin's tests run it",
     "MUJOCO_GL=egl jupyter lab": "a server; nox -s notebooks executes every notebook",
     "MUJOCO_GL=egl python -m pytest": "the test suite itself",
@@ -63,6 +75,7 @@ NOT_RUN = {
     ".venv/bin/python -m pip install": "the install page's commands need the package index; nox installs with the "
                                        "same pip call, and test_the_install_page_names_every_plugin checks the list",
     "MUJOCO_GL=egl .venv/bin/": "runs what the lines before installed",
+    ".venv/bin/ruff check": "the lint, which nox -s tests runs first (and this suite's ruff check, CI)",
     "python3 -m pip install --isolated": "a robot's install from a marketplace: tests/test_bootstrap.py runs it",
     "python3 -m pip download": "needs the package index: tests/test_bootstrap.py makes the same wheel folder",
     "repac market install repac-app-lego --index SKILL_REPO_URL": "the robot's next step: "
@@ -81,6 +94,7 @@ class Page:
         self.root = folder
         self.env_path: Path | None = None
         self.printed: str | None = None  # by the last Python block, for the text block after it
+        self.cleanups: list = []  # a page's hidden blocks add what must end with it (a server it started)
 
     def cd(self, where: str) -> None:
         """``$ cd DIR`` changes the folder of the later commands and Python blocks, as in a shell."""
@@ -89,6 +103,9 @@ class Page:
         sys.path.insert(0, str(self.folder))
 
     def close(self) -> None:
+        """Undo the page: its cleanups (last first, whether it passed or failed), its sys.path entries."""
+        while self.cleanups:
+            self.cleanups.pop()()
         for entry in list(sys.path):
             if entry.startswith(str(self.root)):
                 sys.path.remove(entry)
@@ -147,7 +164,7 @@ def _check_printed(example: Example) -> None:
 
 
 def _check_not_run(example: Example) -> None:
-    for line in str(example.parsed).splitlines():
+    for line in str(example.parsed).replace("\\\n", " ").splitlines():  # a line ending in a backslash goes on
         command = line.split("#")[0].strip()
         if command and not command.startswith(tuple(NOT_RUN)) and not command.startswith("-e "):
             raise AssertionError(f"{example.path}, line {example.line}: {command!r} is in a ```sh block, which "
