@@ -24,13 +24,18 @@
 #
 # **What you write.** An action plan that *names objects* -- "pick brick 3 from slot 2" -- instead of poses:
 # three steps per brick (Table 3 of the REpac paper), `assign_target` (choose a brick of the wanted type and
-# colour), `pick_brick`, `assemble_brick`. And one line of configuration switches the stage on:
+# colour), `pick_brick`, `assemble_brick`. And a few lines of configuration switch the stage on: the
+# blackboard, and the knowledge base through which the skills read their preconditions and effects (the
+# planning domain and its symbol map, the same files stage 3 plans with; no planner yet):
 #
 # ```toml
 # [application]
 # stage = 2
 # [components.blackboard]
 # path = "repac-state.sqlite"
+# [components.knowledge_base]
+# domain = "../planning/domain.pddl"
+# symbols = "../planning/symbols.yaml"
 # ```
 # No skill and no core code changes; the stage-1 primitives are reused inside the new composite skills.
 

@@ -91,17 +91,20 @@ def cli() -> str:
 # -- configuration ----------------------------------------------------------------------------------
 def config() -> str:
     """The keys of ``repac.toml``, from :data:`repac_core.config.KEYS`, by table."""
-    from repac_core.config import KEYS, STAGE_COMPONENTS
+    from repac_core.config import KEYS, STAGE_COMPONENTS, STAGE_OPTIONAL
 
     out: list[str] = []
     sections: dict[str, list[Any]] = {}
     for key in KEYS:
         sections.setdefault(key.path.rsplit(".", 1)[0], []).append(key)
     for section, keys in sections.items():
-        stage = [str(s) for s, parts in STAGE_COMPONENTS.items() if section.split(".")[-1] in parts]
+        name = section.split(".")[-1]
+        stage = [str(s) for s, parts in STAGE_COMPONENTS.items() if name in parts]
+        optional = [str(s) for s, parts in STAGE_OPTIONAL.items() if name in parts]
         out += [f"## `[{section}]`", ""]
         if stage:
-            out += [f"Part of expansion stage(s) {', '.join(stage)}.", ""]
+            also = f"; optional at stage(s) {', '.join(optional)}" if optional else ""
+            out += [f"Part of expansion stage(s) {', '.join(stage)}{also}.", ""]
         rows = [[f"`{k.path.rsplit('.', 1)[1]}`", k.type, "" if k.default is None else f"`{k.default!r}`",
                  k.meaning] for k in keys]
         out += [_table(["key", "type", "default", "meaning"], rows), ""]
