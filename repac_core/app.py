@@ -71,6 +71,9 @@ class Application:
             self.close()  # the board and the robot are let go; the record file is left as it is
             raise
         self.context.observers.append(record.observe)
+        from .robot import checkpointer
+
+        record.attach_robot(checkpointer(self.robot))
         if board is not None:
             record.attach_board(board)
         self.tasks.record = self.controller.record = record

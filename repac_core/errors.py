@@ -74,6 +74,11 @@ class RobotError(RepacError):
     """A robot refused a command before moving (unreachable, out of limits...)."""
 
 
+class CheckpointError(RobotError):
+    """A saved robot state (:class:`repac_core.robot.Checkpointing`) that does not fit the
+    configured robot, or cannot be read; the robot's state was left as it was."""
+
+
 class BlackboardError(RepacError):
     """A blackboard operation was refused or a blackboard file is unusable; nothing changed."""
 

@@ -37,7 +37,7 @@ import os
 import sqlite3
 import threading
 import time
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -72,8 +72,17 @@ CREATE TABLE IF NOT EXISTS repac_events (
     what TEXT NOT NULL,
     data TEXT
 );
+CREATE TABLE IF NOT EXISTS repac_checkpoints (
+    id INTEGER PRIMARY KEY AUTOINCREMENT,  -- in order of writing: the newest is the world's last state
+    task INTEGER NOT NULL,
+    time REAL NOT NULL,
+    step TEXT NOT NULL,  -- the step it was taken in, and when: "STEP started", "STEP wrote the board", "end"
+    state BLOB NOT NULL
+);
 """
 _EVENT = "INSERT INTO repac_events (task, time, kind, name, what, data) VALUES (?, ?, ?, ?, ?, ?)"
+_FORGET = "DELETE FROM repac_checkpoints WHERE task = ?"  # one per task: the newest
+_CHECKPOINT = "INSERT INTO repac_checkpoints (task, time, step, state) VALUES (?, ?, ?, ?)"
 
 
 class RecordError(RepacError):
@@ -182,6 +191,10 @@ class Recorder:
         self._due = 0.0  # when the pending batch must be written
         self._lock = threading.Lock()
         self._task: int | None = None  # the record id of the running task
+        #: The robot's state saver (:class:`repac_core.robot.Checkpointing`), if it has one.
+        self.robot: Any = None
+        self._robot_thread: int | None = None  # the thread that drives the robot (steps run on it)
+        self._step = ""  # the id of the step running
         try:
             self._db = sqlite3.connect(self.path, isolation_level=None, check_same_thread=False, timeout=5.0)
             self._db.execute("PRAGMA journal_mode=WAL")
@@ -228,7 +241,19 @@ class Recorder:
         for kind, object_id, object_type, text in changes:
             data = None if kind == "removed" else f'{{"type":{json.dumps(object_type)},"parameters":{text}}}'
             rows.append((_EVENT, (task, now, "board", object_id, str(getattr(kind, "value", kind)), data)))
+        if self._can_save():  # never mid-motion
+            rows += self._checkpoint_rows(task, f"{self._step} wrote the board")
         return rows
+
+    def attach_robot(self, robot: Any) -> None:
+        """Save ``robot``'s state (a :class:`~repac_core.robot.Checkpointing` robot) with each step's
+        start, each blackboard write of a step and the task's end, in the same transaction as
+        their record: a resume puts the world back where the record and the board say it is."""
+        self.robot = robot
+
+    def _checkpoint_rows(self, task: int, when: str) -> list[tuple[str, tuple[Any, ...]]]:
+        state = self.robot.checkpoint()
+        return [(_FORGET, (task,)), (_CHECKPOINT, (task, time.time(), when, state))]
 
     def _take(self) -> list[tuple[Any, ...]]:
         """The pending batch, emptied in place (the task controller holds the list); an event
@@ -248,7 +273,7 @@ class Recorder:
                 data = (f'{{"type":{json.dumps(change.after.type)},"parameters":{change.encoded}}}'
                         if change.after is not None else None)
                 self.pending.append((task, now, "board", change.id, change.kind.value, data))
-            self._write_pending()
+            self._write_pending(self._checkpoint_rows(task, f"{self._step} wrote the board") if self._can_save() else ())
 
     def task_status(self, task: Any, status: Any) -> None:
         """The task's own status changed (held between steps, running again)."""
@@ -263,6 +288,7 @@ class Recorder:
         if record_id is None:
             return
         step = task.plan.steps[index]
+        self._step, self._robot_thread = step.id, threading.get_ident()
         if status == "started":
             try:
                 parameters = step.resolve(task.results)
@@ -274,7 +300,10 @@ class Recorder:
         if not self.pending:
             self._due = time.monotonic() + FLUSH_EVERY
         self.pending.append((record_id, time.time(), "step", step.id, status, data))
-        if status != "done":  # a step's end is written with the next step's start, or the task's end
+        if status == "started" and self.robot is not None:  # the world as the step finds it, with its start
+            with self._lock:
+                self._write_pending(self._checkpoint_rows(record_id, f"{step.id} started"))
+        elif status != "done":  # a step's end is written with the next step's start, or the task's end
             self.flush()
 
     # -- tasks -------------------------------------------------------------------------
@@ -298,7 +327,8 @@ class Recorder:
             return
         task.on_status = None
         with self._lock:
-            self._write_pending()
+            ending = self._checkpoint_rows(record_id, "end") if self._can_save() else []
+            self._write_pending(ending)
             self._execute("UPDATE repac_tasks SET status = ?, finished = ?, failure = ? WHERE id = ?",
                           (str(task.status), task.finished or time.time(),
                            str(task.failure) if task.failure else None, record_id))
@@ -316,13 +346,19 @@ class Recorder:
         with self._lock:
             self._write_pending()
 
-    def _write_pending(self) -> None:
-        if not self.pending:
+    def _can_save(self) -> bool:
+        """A checkpoint now would not catch the robot mid-motion: the robot's own thread asks."""
+        return self.robot is not None and threading.get_ident() == self._robot_thread
+
+    def _write_pending(self, extra: Sequence[tuple[str, tuple[Any, ...]]] = ()) -> None:
+        if not self.pending and not extra:
             return
         batch = self._take()
         try:
             self._db.execute("BEGIN")
             self._db.executemany(_EVENT, batch)
+            for statement, parameters in extra:
+                self._db.execute(statement, parameters)
             self._db.execute("COMMIT")
         except sqlite3.Error as error:
             self._rollback()
@@ -427,3 +463,34 @@ def read_task(path: str | Path, task_id: int) -> tuple[TaskRecord, list[EventRec
     finally:
         db.close()
     return TaskRecord(*row), events
+
+
+@dataclass(frozen=True)
+class Checkpoint:
+    """The newest saved robot state of some tasks: which task, when (``step``) and the state."""
+
+    task: int
+    step: str
+    time: float
+    state: bytes
+
+
+def read_checkpoint(path: str | Path, tasks: Iterable[int]) -> Checkpoint | None:
+    """The newest checkpoint of any of ``tasks`` (a resumed task and those it resumed), or None."""
+    path = Path(path)
+    ids = sorted(set(tasks))
+    if not ids:
+        return None
+    db = _read_only(path)
+    try:
+        tables = {r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+        if "repac_checkpoints" not in tables:
+            return None
+        marks = ", ".join("?" * len(ids))
+        row = db.execute(f"SELECT task, step, time, state FROM repac_checkpoints WHERE task IN ({marks}) "
+                         "ORDER BY id DESC LIMIT 1", ids).fetchone()
+    except sqlite3.DatabaseError as error:
+        raise RecordError(path, f"damaged ({error})") from error
+    finally:
+        db.close()
+    return None if row is None else Checkpoint(row[0], row[1], row[2], bytes(row[3]))

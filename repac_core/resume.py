@@ -13,9 +13,14 @@ otherwise it runs again, and its STARTING
 re-checks its preconditions against the blackboard before anything moves (a brick
 that is not where the step expects it fails the step, naming why).
 
-What is *not* restored: the state of a simulated or real robot. On the simulated
-cell the physics starts afresh (the world as the cell's data describe it, not as
-the crash left it): resume is for plans whose world lives on the blackboard.
+The world: a robot that can save its state (:class:`~repac_core.robot.Checkpointing`,
+the simulated cell) has it saved with each step's start, each blackboard write and
+the task's end, in the record's transaction; :func:`restore_world` puts the newest
+of the chain back before the resumed task starts, so the world is where the record
+and the blackboard say (an interrupted step re-runs from the world it started in; a
+brick held between two steps is held again). A robot without it resumes from the
+world as it is, and a held object the blackboard names may have fallen: the
+interrupted step's preconditions, checked as it starts, say so.
 """
 
 from __future__ import annotations
@@ -27,7 +32,17 @@ from typing import Any
 
 from .errors import RepacError
 from .plan import ActionPlan, Ref
-from .record import EventRecord, TaskRecord, plan_digest, process_alive, read_task, read_tasks
+from .record import (
+    Checkpoint,
+    EventRecord,
+    TaskRecord,
+    plan_digest,
+    process_alive,
+    read_checkpoint,
+    read_task,
+    read_tasks,
+)
+from .robot import checkpointer
 
 
 @dataclass
@@ -38,6 +53,8 @@ class ResumePoint:
     first_step: int
     results: dict[str, dict[str, Any]] = field(default_factory=dict)
     note: str = ""
+    #: the newest saved robot state of the task and those it resumed (None: none saved)
+    checkpoint: Checkpoint | None = None
 
 
 def find_resume_point(record: Path, plan: ActionPlan) -> ResumePoint:
@@ -55,7 +72,8 @@ def find_resume_point(record: Path, plan: ActionPlan) -> ResumePoint:
     if plan_digest(plan.source) != last.plan_sha256:
         raise RepacError(f"{plan.source}: the plan file changed since task {last.id} ran; not resuming "
                          "(nothing was run; run it without --resume to start afresh)")
-    events = _chain_events(record, last, {t.id: t for t in mine})
+    chain = _chain(last, {t.id: t for t in mine})
+    events = [e for task in chain for e in read_task(record, task.id)[1]]
     done, results = _done(events)
     first = next((i for i, step in enumerate(plan.steps) if step.id not in done), len(plan.steps))
     note = f"resuming task {last.id} of plan {plan.name!r}: {first} of {len(plan.steps)} step(s) were done"
@@ -71,11 +89,29 @@ def find_resume_point(record: Path, plan: ActionPlan) -> ResumePoint:
                      "it runs again, its preconditions checked as it starts")
     if first < len(plan.steps):
         note += f"; going on with step {first + 1} ({plan.steps[first].id!r})"
-    return ResumePoint(last, first, results, note)
+    return ResumePoint(last, first, results, note, read_checkpoint(record, (t.id for t in chain)))
 
 
-def _chain_events(record: Path, last: TaskRecord, tasks: dict[int, TaskRecord]) -> list[EventRecord]:
-    """The events of ``last`` and of the tasks it resumed, oldest first."""
+def restore_world(robot: Any, point: ResumePoint) -> str:
+    """Put the world of ``point``'s newest checkpoint back into ``robot``; returns what was done.
+
+    A checkpoint that does not fit the robot raises its
+    :class:`~repac_core.errors.CheckpointError` before anything changed (nothing is
+    recorded yet either: the resumed task has not started).
+    """
+    saver, saved = checkpointer(robot), point.checkpoint
+    if saved is None:
+        return "no world checkpoint recorded: going on from the world as it is"
+    if saver is None:
+        name = getattr(getattr(robot, "info", None), "name", "none")
+        return f"the record holds a world checkpoint, but robot {name!r} cannot restore one: " \
+               "going on from the world as it is"
+    saver.restore_checkpoint(saved.state)
+    return f"world restored from the checkpoint of task {saved.task} ({saved.step})"
+
+
+def _chain(last: TaskRecord, tasks: dict[int, TaskRecord]) -> list[TaskRecord]:
+    """``last`` and the tasks it resumed, oldest first."""
     chain: list[TaskRecord] = []
     task: TaskRecord | None = last
     seen: set[int] = set()
@@ -83,10 +119,7 @@ def _chain_events(record: Path, last: TaskRecord, tasks: dict[int, TaskRecord]) 
         seen.add(task.id)
         chain.append(task)
         task = tasks.get(task.resumes) if task.resumes else None
-    events: list[EventRecord] = []
-    for task in reversed(chain):
-        events += read_task(record, task.id)[1]
-    return events
+    return chain[::-1]
 
 
 def _done(events: list[EventRecord]) -> tuple[set[str], dict[str, dict[str, Any]]]:

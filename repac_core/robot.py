@@ -135,3 +135,28 @@ class ReachQuery(Protocol):
 def reach_problem(robot: Any, pose: Pose) -> str | None:
     """Why ``robot`` cannot reach ``pose``, or None if it can or cannot tell (no :class:`ReachQuery`)."""
     return robot.reachable(pose) if isinstance(robot, ReachQuery) else None
+
+
+@runtime_checkable
+class Checkpointing(Protocol):
+    """What a robot may add to :class:`Robot`: its whole state saved and put back (a simulator).
+
+    The execution record (:mod:`repac_core.record`) saves a checkpoint with each step's
+    start and each blackboard write of a task, in the same SQLite transaction, so that
+    ``--resume`` after a crash finds the world where the blackboard says it is. A real
+    robot cannot be put back into a state and does not offer this: it resumes from the
+    world as it is (re-read), its steps' preconditions re-checked.
+    """
+
+    def checkpoint(self) -> bytes:
+        """The robot's (and its world's) whole state, self-describing: which model it is of,
+        so that :meth:`restore_checkpoint` can refuse another one. Must not change the state."""
+
+    def restore_checkpoint(self, checkpoint: bytes) -> None:
+        """Put the state of ``checkpoint`` back. A checkpoint of another model raises
+        :class:`repac_core.errors.CheckpointError` naming both, the state left unchanged."""
+
+
+def checkpointer(robot: Any) -> Checkpointing | None:
+    """``robot`` if it can save and restore its state (:class:`Checkpointing`), else None."""
+    return robot if isinstance(robot, Checkpointing) else None

@@ -101,13 +101,14 @@ def event_line(start: float, event: Any) -> str:
 
 def resume_plan(app: Any, plan: Any) -> Any:
     """``repac run PLAN --resume``: run the plan's unfinished task on from where the record says."""
-    from .resume import find_resume_point
+    from .resume import find_resume_point, restore_world
 
     if app.record is None:
         raise RepacError(f"{app.config.source}: --resume needs the execution record, and this application "
                          "keeps none (set [record] path, or use a blackboard file)")
     point = find_resume_point(app.record.path, plan)
     print(point.note, flush=True)
+    print(restore_world(app.robot, point), flush=True)
     task = app.submit(plan, first_step=point.first_step, results=point.results, resumes=point.task.id)
     task.wait()
     return task

@@ -222,6 +222,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
                              "default: stage 2 starts a new ./repac-state.sqlite, stage 3 a new "
                              "./repac-stage3.sqlite")
     parser.add_argument("--fresh", action="store_true", help="stage 2: start the --state file afresh")
+    parser.add_argument("--resume", action="store_true",
+                        help="with --stage 2 or 3: go on with the run a crash left unfinished in --state "
+                             "(default file of the stage), from the execution record there")
+    parser.add_argument("--trace", action="store_true", help="stage 2: print every skill state change")
     parser.add_argument("--data-dir", help="folder with the cell's YAML files (default: $REPAC_LEGO_DATA, "
                                            "else the copy of domains/lego this package carries)")
     from .options import add_stage3_run_options
@@ -245,6 +249,10 @@ def _run_stages(manager: Any, args: argparse.Namespace, guard: Any) -> int:
     stages = [args.stage] if args.stage else list(STAGES)
     if args.product and len(stages) > 1:
         print("repac demo: --product needs --stage 1 or --stage 2 (the products differ between stages)",
+              file=sys.stderr)
+        return 2
+    if args.resume and len(stages) > 1 or args.resume and args.stage == 1:
+        print("repac demo: --resume needs --stage 2 or --stage 3 (stage 1: repac run PLAN --resume)",
               file=sys.stderr)
         return 2
     if (args.view or args.replay or args.pace is not None) and 1 not in stages:
@@ -280,8 +288,10 @@ def _stage2(manager: Any, args: argparse.Namespace) -> int:
     from .stage2 import DEFAULT_STATE, run_stage2
 
     state = args.state if args.stage == 2 or args.state else None
-    options = argparse.Namespace(state=state or DEFAULT_STATE, fresh=args.fresh or state is None,
-                                 product=args.product if args.stage == 2 else None, data_dir=args.data_dir)
+    resume = args.resume and args.stage == 2
+    options = argparse.Namespace(state=state or DEFAULT_STATE, fresh=args.fresh or (state is None and not resume),
+                                 product=args.product if args.stage == 2 else None, data_dir=args.data_dir,
+                                 resume=resume, trace=args.trace)
     return run_stage2(manager, options)
 
 

@@ -205,12 +205,18 @@ class Stage2:
         check_plans([plan], self.board, self.app.manager.skill_class, self.binding)
         return self.app.run(plan)
 
-    def build(self, plan: ActionPlan) -> ProductRun:
-        """Run a product's plan (checked by :meth:`prepare`) and measure its bricks."""
+    def build(self, plan: ActionPlan, resume: Any = None) -> ProductRun:
+        """Run a product's plan (checked by :meth:`prepare`) and measure its bricks; ``resume``
+        (a :class:`~repac_core.resume.ResumePoint`): go on with a crashed task of it."""
         wall, sim = time.perf_counter(), self.cell.time
         self.app.tasks.on_progress = _Printer(plan, self.cell, self.out)
         try:
-            task = self.app.run(plan)
+            if resume is None:
+                task = self.app.run(plan)
+            else:
+                task = self.app.submit(plan, first_step=resume.first_step, results=resume.results,
+                                       resumes=resume.task.id)
+                task.wait()
         finally:
             self.app.tasks.on_progress = None
         wall, sim = time.perf_counter() - wall, self.cell.time - sim
@@ -238,7 +244,7 @@ class _Printer:
     """A progress line per brick while a product's plan runs."""
 
     def __init__(self, plan: ActionPlan, cell: Any, out: Callable[[str], None]) -> None:
-        self.plan, self.cell, self.out, self.started = plan, cell, out, 0.0
+        self.plan, self.cell, self.out, self.started = plan, cell, out, cell.time  # a resumed plan: now
 
     def __call__(self, progress: Progress) -> None:
         step = self.plan.steps[progress.index]
@@ -298,6 +304,14 @@ def run_stage2(manager: Any, args: argparse.Namespace) -> int:
     except (RepacError, FileNotFoundError) as error:
         print(f"stage 2: {error}", file=sys.stderr)
         return 2
+    resume = bool(getattr(args, "resume", False))
+    if resume and getattr(args, "fresh", False):
+        print("stage 2: --resume goes on with the run a crash left unfinished in --state; --fresh would "
+              "delete it: give one of them", file=sys.stderr)
+        return 2
+    if resume and not state.exists():
+        print(f"stage 2: --resume: {state}: no such blackboard file: nothing to resume", file=sys.stderr)
+        return 1
     if getattr(args, "fresh", False):
         remove_state(state)
     continuing = state.exists()
@@ -306,8 +320,12 @@ def run_stage2(manager: Any, args: argparse.Namespace) -> int:
     except RepacError as error:  # no cell plugin, an unusable blackboard file, ...
         print(f"stage 2: {error}", file=sys.stderr)
         return 2
+    if getattr(args, "trace", False):
+        app.context.observers.append(lambda e: out(f"    {e.skill}: {e.from_state.value} -> {e.to_state.value}"))
     try:
         stage = Stage2(app, cell, data, out)
+        if resume:
+            return _resumed(stage, state, list(getattr(args, "product", None) or ()))
         try:
             names = list(getattr(args, "product", None) or stage.default_products())
             if not names:
@@ -328,21 +346,60 @@ def run_stage2(manager: Any, args: argparse.Namespace) -> int:
             out(f"earlier products: {len(earlier)} bricks back on the baseplate from the blackboard's poses, "
                 f"max {max(e[1] for e in earlier) * 1e3:.3f} mm / {max(e[2] for e in earlier):.3f} deg "
                 "from their assembly locations")
-        runs = []
-        for plan in plans:
-            runs.append(stage.build(plan))
-            if runs[-1].status != str(TaskStatus.DONE):
-                break
+        runs = _build_all(stage, plans)
         left = stage.storage_left()
     finally:
         app.close()
+    return _report(out, runs, len(plans), left, state)
+
+
+def _build_all(stage: Stage2, plans: Sequence[ActionPlan], resume: Any = None) -> list[ProductRun]:
+    """Build the products in turn (the first going on from ``resume``), up to the first that fails."""
+    runs: list[ProductRun] = []
+    for plan in plans:
+        runs.append(stage.build(plan, resume if not runs else None))
+        if runs[-1].status != str(TaskStatus.DONE):
+            break
+    return runs
+
+
+def _report(out: Callable[[str], None], runs: list[ProductRun], planned: int,
+            left: dict[tuple[str, str], int], state: Path) -> int:
     out("")
     out(format_table(runs))
     what = ", ".join(f"{n} {c} {t}" for (t, c), n in sorted(left.items())) or "nothing"
     out(f"storage now holds {sum(left.values())} bricks ({what}); blackboard saved in {state}")
-    ok = len(runs) == len(plans) and all(r.status == str(TaskStatus.DONE) for r in runs) \
+    ok = len(runs) == planned and all(r.status == str(TaskStatus.DONE) for r in runs) \
         and all(p.ok for r in runs for p in r.placements)
     return 0 if ok else 1
+
+
+def _resumed(stage: Stage2, state: Path, names: list[str]) -> int:
+    """``--resume``: the product whose task a crash left unfinished, then ``names`` not built yet."""
+    from repac_core.resume import find_resume_point
+
+    from .resuming import put_world_back, unfinished_task
+
+    try:
+        record = stage.app.record
+        if record is None:
+            raise Stage2Error(f"{state}: --resume needs the execution record, and it is switched off")
+        plan_files = [stage.data.plan_path(n) for n in stage.data.product_names()]
+        task = unfinished_task(record.path, plan_files)
+        plan = load_plan(task.source, stage.app.manager.describe)
+        point = find_resume_point(record.path, plan)
+        others = stage.load_plans([n for n in names if n != plan.name])
+        restored = put_world_back(stage.cell, stage.board, point, stage.restore_scene)
+        if others:
+            stage.prepare(others)
+    except RepacError as error:
+        print(f"stage 2: {error}\n(nothing moved; the blackboard {state} is unchanged)", file=sys.stderr)
+        return 1
+    stage.out(f"stage 2 on the simulated LEGO cell, resumed: {', '.join([plan.name] + [p.name for p in others])}")
+    stage.out(point.note)
+    stage.out(restored)
+    runs = _build_all(stage, [plan, *others], point)
+    return _report(stage.out, runs, 1 + len(others), stage.storage_left(), state)
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -352,6 +409,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--product", action="append", metavar="NAME",
                         help="build this customised product (repeatable; default: the next two not built yet)")
     parser.add_argument("--fresh", action="store_true", help="start a new blackboard (the storage full again)")
+    parser.add_argument("--resume", action="store_true",
+                        help="go on with the product a crash left unfinished (from the execution record in "
+                             "--state), then the --product ones not built yet")
+    parser.add_argument("--trace", action="store_true", help="print every skill state change as it happens")
     parser.add_argument("--data-dir", help="the cell's data folder (default: $REPAC_LEGO_DATA, else the copy of "
                                            "domains/lego this package carries)")
 

@@ -27,8 +27,8 @@ import numpy as np
 from dm_control import mjcf
 from repac_core.robot import CameraFrame, GripperState, RobotInfo
 
+from . import checkpoint, scene
 from . import layout as layout_mod
-from . import scene
 from .camera import Cameras
 from .data import CellData, load_cell_data
 from .errors import RobotError
@@ -69,6 +69,8 @@ class MujocoCell:
         #: Called after every control cycle when set (a viewer's update); None costs nothing.
         self.on_cycle: Callable[[], None] | None = None
         self.reset()
+        #: Which model this is (sizes, SHA-256 as built): a checkpoint names the model it is of.
+        self.identity = {**checkpoint.model_identity(self.model), "data": str(self.data.folder), "seed": self.seed}
 
     # -- set-up -----------------------------------------------------------------
     def _setup_indices(self) -> None:
@@ -302,6 +304,15 @@ class MujocoCell:
         """None if the TCP can reach ``pose`` (tool orientation included) within the joint
         limits, else why (:class:`repac_core.robot.ReachQuery`); nothing moves."""
         return self.planner.reach_problem(pose, self._q_ref)
+
+    def checkpoint(self) -> bytes:
+        """The whole state: physics and setpoints (:class:`repac_core.robot.Checkpointing`); nothing changes."""
+        return checkpoint.save(self)
+
+    def restore_checkpoint(self, saved: bytes) -> None:
+        """Put a :meth:`checkpoint` back; one of another model raises
+        :class:`repac_core.errors.CheckpointError` naming both, the cell unchanged."""
+        checkpoint.load(self, saved)
 
     def solve_ik(self, pose: Pose, seed: Sequence[float] | None = None) -> tuple[float, ...]:
         """Joint vector for ``pose`` (nearest to ``seed``, default the current setpoint)."""
