@@ -82,6 +82,7 @@ def find_resume_point(record: Path, plan: ActionPlan) -> ResumePoint:
         started = [e for e in events if e.kind == "step" and e.name == step.id and e.what == "started"]
         if started and _landed(events, started[-1]):
             first += 1
+            results[step.id] = {}  # done, its results unknown (no later step needs them: checked below)
             note += f"; step {step.id!r} was interrupted after its blackboard changes were written: it counts as done"
             _check_no_use(plan, first, step.id)
         elif started:

@@ -1,0 +1,128 @@
+"""20 kill -9s at random moments of a stage-2 run, each resumed to completion (issue 15.2).
+
+Real processes on the simulated cell (unpaced), a short product (``cross``: two bricks, six
+steps). ``repac demo --stage 2 --trace`` prints every skill state change; the test picks, with a
+seeded random generator, the number of state changes after which it sends SIGKILL (the moment
+comes from observed progress, never from a sleep), then runs ``--resume``, which may be killed
+again, until one finishes. A round then checks:
+
+- the process finished the product (exit 0, its own placement table all PASS);
+- never a brick assembled twice or lost: over the round's tasks (the crashed ones and their
+  resumes, from the execution record) each assembly location was written exactly once, each
+  assembly location holds its own brick, the gripper holds none, the storage gave exactly the
+  product's bricks, and the board knows as many bricks as at the start;
+- the blackboard and the simulated world agree: the world saved with the last task's end (the
+  checkpoint in the record) is restored into a fresh cell here, and every brick the board knows is
+  where the board says, within the tolerance of the stage-2 checks (1.5 mm, 3 deg).
+
+Each process is killed after a random number (1 to a whole run's) of its state changes, if it
+gets that far (a resumed run has fewer left, so it often finishes); rounds go on until 20 kills
+landed. ``REPAC_KILL_SEED`` sets the seed (printed: ``pytest -s``).
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from repac_core.blackboard import Blackboard
+from repac_core.record import read_checkpoint, read_task, read_tasks
+
+from repac_app_lego.stage2 import POSITION_TOLERANCE, ROTATION_TOLERANCE
+
+KILLS = 20
+PRODUCT = "cross"
+STORED = 8  # bricks in the storage of a fresh stage-2 blackboard (stage2/storage.yaml)
+LOCATIONS = ["assembly_location_3", "assembly_location_4"]  # where cross's bricks go
+EVENTS = 144  # skill state changes of a whole run of the product (observed; a guess is fine)
+
+
+def _run(folder: Path, extra: list[str], kill_after: int | None) -> tuple[int | None, int, str]:
+    """One ``repac demo --stage 2`` process; SIGKILL after ``kill_after`` state-change lines.
+
+    Returns (exit code, None when killed; the state-change lines seen; the output)."""
+    env = {**os.environ, "MUJOCO_GL": "egl", "PYTHONUNBUFFERED": "1"}
+    argv = [sys.executable, "-m", "repac_core.cli", "demo", "--stage", "2", "--state", "s.sqlite",
+            "--product", PRODUCT, "--trace", *extra]
+    with open(folder / "stderr.txt", "w+") as errors:
+        child = subprocess.Popen(argv, cwd=folder, env=env, stdout=subprocess.PIPE, stderr=errors, text=True)
+        lines, seen = [], 0
+        try:
+            for line in child.stdout:
+                lines.append(line)
+                if " -> " in line:
+                    seen += 1
+                    if seen == kill_after:
+                        child.send_signal(signal.SIGKILL)
+                        break
+            code = child.wait(300)
+        finally:
+            child.kill()
+            child.stdout.close()
+        errors.seek(0)
+        output = "".join(lines) + errors.read()
+    return (None if code == -signal.SIGKILL else code), seen, output
+
+
+def _check_round(folder: Path) -> None:
+    """The checks of a round (``--fresh`` started it: the record holds its tasks only)."""
+    from repac_cell_mujoco.cell import MujocoCell
+    from repac_cell_mujoco.routines import placement_error
+    from repac_skills_lego.world import WorldCopy, supply
+
+    path = folder / "s.sqlite"
+    tasks = read_tasks(path)
+    assert tasks and tasks[-1].status == "done"
+    assert all(t.resumes == p.id for p, t in zip(tasks, tasks[1:], strict=False)), "a task that resumes no other"
+    events = [e for t in tasks for e in read_task(path, t.id)[1]]
+    written = [e.name for e in events if e.kind == "board" and e.name.startswith("assembly_location")]
+    assert sorted(written) == LOCATIONS, f"assembly locations written (once each expected): {written}"
+    board = Blackboard.load(path)
+    bricks = board.query("brick")
+    assert board.get("gripper").get("holds") is None
+    held = [loc.get("holds") for loc in board.query("assembly_location") if loc.get("holds")]
+    assert len(held) == 2 and len(set(held)) == 2, f"assembly locations hold {held}"
+    stored = sum(supply(WorldCopy(board).objects.values()).values())
+    assert stored == STORED - 2, f"the storage holds {stored} bricks, {STORED} before the product"
+    assert len(bricks) == STORED, f"the blackboard knows {len(bricks)} bricks, {STORED} at the start"
+    saved = read_checkpoint(path, [t.id for t in tasks])
+    assert saved is not None and saved.task == tasks[-1].id and saved.step == "end"
+    cell = MujocoCell({"data_dir": str(Path(__file__).resolve().parents[3] / "domains" / "lego")})
+    cell.restore_checkpoint(saved.state)
+    cell.settle(0.2)
+    off = []
+    for brick in bricks:
+        error, angle = placement_error(cell, brick.id, tuple(brick["pose"]))
+        if error > POSITION_TOLERANCE or angle > ROTATION_TOLERANCE:
+            off.append(f"{brick.id}: {error * 1e3:.3f} mm, {angle:.3f} deg")
+    assert not off, f"the world and the blackboard disagree: {off}"
+
+
+@pytest.mark.timeout(900)
+def test_twenty_kills_each_resumed_to_completion(tmp_path, manager):
+    seed = int(os.environ.get("REPAC_KILL_SEED", "15"))
+    print(f"test_resume_kills: seed {seed} (REPAC_KILL_SEED)")
+    rng = random.Random(seed)
+    kills, rounds, landed = 0, 0, []
+    while kills < KILLS:
+        rounds += 1
+        extra = ["--fresh"]
+        while True:  # each process killed after a random count of its state changes, if it gets there
+            after = rng.randint(1, EVENTS)
+            code, seen, output = _run(tmp_path, extra, after if kills < KILLS else None)
+            if code is None:
+                kills += 1
+                landed.append(f"{rounds}:{seen}{'r' if extra == ['--resume'] else ''}")
+                extra = ["--resume"]
+                continue
+            assert code == 0, f"round {rounds} ({kills} kills, seed {seed}): exit {code}\n{output}"
+            assert "2/2 bricks within" in output, output
+            break
+        _check_round(tmp_path)
+    print(f"test_resume_kills: {kills} kills in {rounds} round(s), as round:state changes seen "
+          f"(r: of a resumed run) {' '.join(landed)}")
