@@ -215,7 +215,13 @@ def _run_mission(manager: SkillsManager, args: argparse.Namespace) -> int:
                 print(f"  {index:3}. {step.skill} {arguments}")
             return 0
         app.tasks.on_progress = _StepPrinter()
-        report = app.run_mission(mission, args.backend, on_event=lambda text: print(f"-- {text}", flush=True))
+        tell = lambda text: print(f"-- {text}", flush=True)  # noqa: E731
+        if args.resume:
+            from .mission_resume import resume_mission
+
+            report = resume_mission(app, mission, args.backend, on_event=tell)
+        else:
+            report = app.run_mission(mission, args.backend, on_event=tell)
     except (*PlanningFailure, PlannerCrash) as error:
         kind = {"NoPlanError": "no plan", "PlannerTimeout": "planner timeout"}.get(type(error).__name__,
                                                                                  "planner crash")
@@ -381,6 +387,9 @@ def build_parser(manager: SkillsManager, argv: Sequence[str] = ()) -> argparse.A
     mission.add_argument("--plan-only", action="store_true", help="print the PDDL problem and the plan; move nothing")
     mission.add_argument("--backend", help="planner backend (default: the configured one)")
     mission.add_argument("--json", action="store_true", help="with --plan-only: the problem and the plan as JSON")
+    mission.add_argument("--resume", action="store_true",
+                         help="go on with the mission's task a crash left unfinished (its recorded plan), then "
+                              "replan from the world as it is now if needed")
     mission.set_defaults(handler=_mission)
 
     _add_domain_commands(commands)

@@ -43,6 +43,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import RepacError
+from .plan import Ref
 
 RECORD_SCHEMA = 1
 #: Seconds a batch of status events may wait before it is written (steps are written at once).
@@ -128,7 +129,20 @@ def plan_digest(source: str) -> str:
         return ""
 
 
-def _where(source: str) -> str:
+def plan_data(plan: Any) -> dict[str, Any]:
+    """A plan as plan-file data (references as ``$step.result``, a literal ``$`` doubled): what
+    :func:`repac_core.plan.parse_plan` reads back. Recorded for plans that come from no file."""
+    def value(v: Any) -> Any:
+        if isinstance(v, Ref):
+            return str(v)
+        return "$" + v if isinstance(v, str) and v.startswith("$") else v
+
+    return {"name": plan.name, "description": plan.description,
+            "steps": [{"id": s.id, "skill": s.skill, "parameters": {k: value(v) for k, v in s.parameters.items()},
+                       "description": s.description} for s in plan.steps]}
+
+
+def plan_source(source: str) -> str:
     """A plan file's absolute path (what ``--resume`` matches on); other sources as they are."""
     path = Path(source)
     return str(path.resolve()) if path.is_file() else source
@@ -315,9 +329,12 @@ class Recorder:
             cursor = self._execute(
                 "INSERT INTO repac_tasks (plan, source, plan_sha256, steps, pid, status, started, resumes) "
                 "VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
-                (plan.name, _where(plan.source), plan_digest(plan.source), len(plan.steps), os.getpid(),
+                (plan.name, plan_source(plan.source), plan_digest(plan.source), len(plan.steps), os.getpid(),
                  str(task.status), task.started or time.time(), getattr(task, "resumes", None)))
             task.record_id = self._task = cursor.lastrowid
+            if not Path(plan.source).is_file():  # a planned plan: its steps are in no file, so here
+                self.pending.append((self._task, time.time(), "task", plan.name, "plan", _json(plan_data(plan))))
+                self._write_pending()
         task.on_status = self.task_status
 
     def task_ended(self, task: Any) -> None:

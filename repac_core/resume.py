@@ -37,6 +37,7 @@ from .record import (
     EventRecord,
     TaskRecord,
     plan_digest,
+    plan_source,
     process_alive,
     read_checkpoint,
     read_task,
@@ -59,7 +60,7 @@ class ResumePoint:
 
 def find_resume_point(record: Path, plan: ActionPlan) -> ResumePoint:
     """The point to resume ``plan`` from, or a :class:`RepacError` saying why there is none."""
-    source = str(Path(plan.source).resolve())
+    source = plan_source(plan.source)
     mine = [t for t in read_tasks(record) if t.source == source]
     if not mine:
         raise RepacError(f"{record}: no recorded task of plan {plan.source}: nothing to resume")

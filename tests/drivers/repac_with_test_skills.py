@@ -2,6 +2,7 @@
 
 ``python repac_with_test_skills.py run PLAN`` is ``repac run PLAN`` where ``slow_stop``
 exists too: a skill that runs until stopped and whose stop takes until it is aborted.
+(``$REPAC_TEST_PICK_CYCLES``: ``pick_brick`` is done after that many cycles instead.)
 ``... seed CONFIG`` puts three bricks and three slots on the blackboard of a stage-3
 configuration, for ``... mission MISSION --config CONFIG``, whose ``pick_brick`` (of the
 domain in ``tests/data/planning``; run with the LEGO plugin disabled) picks until stopped.
@@ -38,8 +39,10 @@ class PickBrick(PrimitiveSkill):
                  "(not (gripper-free ?gripper))"))
     cycle_time = 0.005
 
-    def on_execute(self):
-        return False
+    def on_execute(self):  # with $REPAC_TEST_PICK_CYCLES: done after that many cycles (the resume test)
+        self.cycles = getattr(self, "cycles", 0) + 1
+        limit = os.environ.get("REPAC_TEST_PICK_CYCLES")
+        return limit is not None and self.cycles >= int(limit)
 
 
 class PlaceBrick(PrimitiveSkill):
