@@ -255,19 +255,80 @@ def _plan_lines(result: Any) -> list[str]:
 
 # -- the run -------------------------------------------------------------------------------------------
 def run(app: Application, cell: Any, data: Stage2Data, scene: Scene, out: Callable[[str], None],
-        before_mission: Callable[[Application], None] | None = None) -> Stage3Result:
-    """Survey, mission, check; ``before_mission(app)`` (tests) may change the world after detection."""
+        before_mission: Callable[[Application], None] | None = None, resume: bool = False) -> Stage3Result:
+    """Survey, mission, check; ``before_mission(app)`` (tests) may change the world after detection.
+
+    ``resume``: go on with the task a crash left unfinished (the survey's, or the mission's)."""
     files = stage3_files(data)
     wall, sim = time.perf_counter(), cell.time
     result = Stage3Result(ok=False)
     app.tasks.on_progress = _StepPrinter(cell, out)
     survey = app.load_plan(files["survey"])
-    out(f"action plan {files['survey'].name}: {', '.join(s.skill for s in survey.steps)}")
-    task = app.run(survey)
+    try:
+        in_mission = resume and _resuming_mission(app, survey, out)
+        surveyed = False
+    except _MissionAfresh:
+        in_mission, surveyed = False, True
+    if not in_mission and not surveyed:
+        result.ok = _survey(app, survey, out, result, resume)
+        if not result.ok:
+            return result
+    if before_mission is not None:
+        before_mission(app)
+    report = _mission(app, files, out, result, resume=in_mission)
+    app.tasks.on_progress = None
+    cell.settle(SETTLE)
+    result.wall, result.simulated = time.perf_counter() - wall, cell.time - sim
+    out(report.summary())
+    result.checks = check_storage(cell, data, scene)
+    result.ok = report.achieved and all(c.ok for c in result.checks)
+    return result
+
+
+def _resuming_mission(app: Application, survey: Any, out: Callable[[str], None]) -> bool:
+    """Whether the task to go on with is the mission's (else the survey's); refuses when there is none.
+
+    A survey that ended done before the mission started: its world comes back and the mission runs."""
+    from repac_core.record import plan_source, read_checkpoint, read_tasks
+    from repac_core.resume import ResumePoint, restore_world
+
+    from .resuming import ResumeError
+
+    tasks = read_tasks(app.record.path) if app.record is not None else []
+    last = tasks[-1] if tasks else None
+    if last is not None and not last.unfinished and last.status == "done" and last.source == plan_source(survey.source):
+        point = ResumePoint(last, len(survey.steps), checkpoint=read_checkpoint(app.record.path, [last.id]))
+        out(f"the survey (task {last.id}) was done, the mission had not started: {restore_world(app.robot, point)}")
+        raise _MissionAfresh
+    if last is None or not last.unfinished:
+        raise ResumeError(f"{app.config.source}: no unfinished task in the record: nothing to resume")
+    return last.source != plan_source(survey.source)
+
+
+class _MissionAfresh(Exception):
+    """The survey was done: the mission runs as in a fresh run (after its world was restored)."""
+
+
+def _survey(app: Application, survey: Any, out: Callable[[str], None], result: Stage3Result,
+            resume: bool) -> bool:
+    out(f"action plan {survey.source.rsplit('/', 1)[-1]}: {', '.join(s.skill for s in survey.steps)}")
+    if resume:
+        from repac_core.resume import find_resume_point, restore_world
+
+        point = find_resume_point(app.record.path, survey)
+        out(f"  {point.note}")
+        out(f"  {restore_world(app.robot, point)}")
+        task = app.submit(survey, first_step=point.first_step, results=point.results, resumes=point.task.id)
+        task.wait()
+    else:
+        task = app.run(survey)
     if task.status is not TaskStatus.DONE:
         out(f"the survey failed: {task.failure}")
-        return result
-    missing, seen = task.results["missing"], task.results["detect"]
+        return False
+    missing, seen = task.results.get("missing", {}), task.results.get("detect", {})
+    if not missing or not seen:  # counted done by their board writes, their results unknown
+        out("  (survey resumed: its counts are not known)")
+        return True
     result.missing, result.detected = missing["count"], seen["count"]
     by_type = ", ".join(f"{n} {t}" for t, n in missing["by_type"].items()) or "none"
     out(f"  missing parts: {missing['count']} ({by_type})")
@@ -276,10 +337,21 @@ def run(app: Application, cell: Any, data: Stage2Data, scene: Scene, out: Callab
     for brick in seen["bricks"]:
         x, y = brick["pose"][:2]
         out(f"    {brick['id']}: {brick['colour']} {brick['brick_type']} at ({x:.4f}, {y:.4f}) m")
-    if before_mission is not None:
-        before_mission(app)
+    return True
+
+
+def _mission(app: Application, files: dict[str, Path], out: Callable[[str], None], result: Stage3Result,
+             resume: bool) -> Any:
     planner = app.planner
     mission = planner.load_mission(files["mission"])
+    if resume:
+        from repac_core.mission_resume import resume_mission
+
+        out(f"mission {files['mission'].name}: resumed")
+        report = resume_mission(app, mission, on_event=lambda text: out(f"  -- {text}"))
+        result.report = report
+        result.planning += [a.plan.seconds for a in report.attempts]
+        return report
     out(f"mission {files['mission'].name}: {mission.description} -- {len(mission.goal)} goal literal(s)")
     first = planner.plan(mission)
     result.planning.append(first.seconds)
@@ -296,13 +368,7 @@ def run(app: Application, cell: Any, data: Stage2Data, scene: Scene, out: Callab
         out(f"  replanned (attempt {attempt.number}, {attempt.plan.seconds:.3f} s):")
         for line in _plan_lines(attempt.plan):
             out(line)
-    app.tasks.on_progress = None
-    cell.settle(SETTLE)
-    result.wall, result.simulated = time.perf_counter() - wall, cell.time - sim
-    out(report.summary())
-    result.checks = check_storage(cell, data, scene)
-    result.ok = report.achieved and all(c.ok for c in result.checks)
-    return result
+    return report
 
 
 def run_stage3(manager: Any, args: argparse.Namespace,
@@ -314,7 +380,11 @@ def run_stage3(manager: Any, args: argparse.Namespace,
     state = Path(getattr(args, "state", None) or DEFAULT_STATE)
     try:
         data = load_data(getattr(args, "data_dir", None))
-        remove_state(state)  # the scene is new every run: so is what the robot knows of it
+        resume = bool(getattr(args, "resume", False))
+        if resume and not state.exists():
+            raise Stage3Error(f"--resume: {state}: no such blackboard file: nothing to resume")
+        if not resume:
+            remove_state(state)  # the scene is new every run: so is what the robot knows of it
         cell = manager.make_robot(ROBOT_NAME, {"data_dir": str(data.folder)})
         scene = set_up_scene(cell, data, seed, filled, extra)
         app = make_application(manager, cell, data, state, backend=option["backend"] or STAGE3_DEFAULTS["backend"],
@@ -325,12 +395,13 @@ def run_stage3(manager: Any, args: argparse.Namespace,
         return 2
     try:
         board = app.services["blackboard"].board
-        seed_board(board, data, scene.stored(cell))
+        if not resume:
+            seed_board(board, data, scene.stored(cell))
         out(f"stage 3 on the simulated LEGO cell (seed {seed}): {len(scene.dropped)} brick(s) dropped into the "
             f"working area, {len(scene.prefilled)} of {scene.slots} storage slots filled; "
-            f"blackboard {state} (new)")
+            f"blackboard {state} ({'resumed: the world comes back from its checkpoint' if resume else 'new'})")
         try:
-            result = run(app, cell, data, scene, out, before_mission)
+            result = run(app, cell, data, scene, out, before_mission, resume)
         except RepacError as error:
             print(f"stage 3: {error}", file=sys.stderr)
             return 1
@@ -351,6 +422,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     """The command-line options of ``python -m repac_app_lego.stage3``."""
     parser.add_argument("--state", metavar="PATH", default=DEFAULT_STATE,
                         help=f"blackboard file (SQLite; default ./{DEFAULT_STATE}, made afresh every run)")
+    parser.add_argument("--resume", action="store_true",
+                        help="go on with the run a crash left unfinished in --state (same --seed, --filled, --extra)")
     add_stage3_run_options(parser)
     parser.add_argument("--data-dir", help="the cell's data folder (default: $REPAC_LEGO_DATA, else the copy of "
                                            "domains/lego this package carries)")
