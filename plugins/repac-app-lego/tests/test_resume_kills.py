@@ -35,6 +35,7 @@ from repac_core.record import read_checkpoint, read_task, read_tasks
 
 from repac_app_lego.stage2 import POSITION_TOLERANCE, ROTATION_TOLERANCE
 
+DATA = Path(__file__).resolve().parents[3] / "domains" / "lego"
 KILLS = 20
 PRODUCT = "cross"
 STORED = 8  # bricks in the storage of a fresh stage-2 blackboard (stage2/storage.yaml)
@@ -48,7 +49,7 @@ def _run(folder: Path, extra: list[str], kill_after: int | None) -> tuple[int | 
     Returns (exit code, None when killed; the state-change lines seen; the output)."""
     env = {**os.environ, "MUJOCO_GL": "egl", "PYTHONUNBUFFERED": "1"}
     argv = [sys.executable, "-m", "repac_core.cli", "demo", "--stage", "2", "--state", "s.sqlite",
-            "--product", PRODUCT, "--trace", *extra]
+            "--product", PRODUCT, "--trace", "--data-dir", str(DATA), *extra]
     with open(folder / "stderr.txt", "w+") as errors:
         child = subprocess.Popen(argv, cwd=folder, env=env, stdout=subprocess.PIPE, stderr=errors, text=True)
         lines, seen = [], 0
@@ -92,7 +93,7 @@ def _check_round(folder: Path) -> None:
     assert len(bricks) == STORED, f"the blackboard knows {len(bricks)} bricks, {STORED} at the start"
     saved = read_checkpoint(path, [t.id for t in tasks])
     assert saved is not None and saved.task == tasks[-1].id and saved.step == "end"
-    cell = MujocoCell({"data_dir": str(Path(__file__).resolve().parents[3] / "domains" / "lego")})
+    cell = MujocoCell({"data_dir": str(DATA)})
     cell.restore_checkpoint(saved.state)
     cell.settle(0.2)
     off = []
@@ -126,3 +127,38 @@ def test_twenty_kills_each_resumed_to_completion(tmp_path, manager):
         _check_round(tmp_path)
     print(f"test_resume_kills: {kills} kills in {rounds} round(s), as round:state changes seen "
           f"(r: of a resumed run) {' '.join(landed)}")
+
+
+def test_a_checkpoint_of_another_cell_is_refused_in_one_message_and_nothing_is_overwritten(tmp_path, manager):
+    """``repac run tower.yaml`` (stage 1, the record in its own file) killed as step 3 starts, then
+    resumed with a cell of another model (another scatter seed): one message naming both, and the
+    record as it was; the right cell then resumes it to the end."""
+    plan = DATA / "products" / "tower.yaml"
+    for seed in (0, 1):
+        (tmp_path / f"cell{seed}.toml").write_text(
+            f'[robot]\nname = "mujoco_cell"\ndata_dir = "{DATA}"\nseed = {seed}\n[record]\npath = "record.sqlite"\n')
+    env = {**os.environ, "MUJOCO_GL": "egl", "PYTHONUNBUFFERED": "1"}
+    run = [sys.executable, "-m", "repac_core.cli", "run", str(plan)]
+    child = subprocess.Popen([*run, "--config", "cell0.toml"], cwd=tmp_path, env=env, stdout=subprocess.PIPE,
+                             stderr=subprocess.DEVNULL, text=True)
+    try:
+        for line in child.stdout:
+            if line.startswith("[3/"):
+                child.send_signal(signal.SIGKILL)
+                break
+        assert child.wait(300) == -signal.SIGKILL
+    finally:
+        child.kill()
+        child.stdout.close()
+    record = tmp_path / "record.sqlite"
+    tasks, before = read_tasks(record), read_task(record, 1)[1]
+    wrong = subprocess.run([*run, "--config", "cell1.toml", "--resume"], cwd=tmp_path, env=env,
+                           capture_output=True, text=True, timeout=300)
+    assert wrong.returncode == 2, (wrong.stdout, wrong.stderr)
+    message = [line for line in wrong.stderr.splitlines() if "checkpoint of another model" in line]
+    assert len(message) == 1 and "seed 0" in message[0] and "seed 1" in message[0], wrong.stderr
+    assert "nothing was restored" in message[0]
+    assert read_tasks(record) == tasks and read_task(record, 1)[1] == before  # nothing written
+    right = subprocess.run([*run, "--config", "cell0.toml", "--resume"], cwd=tmp_path, env=env,
+                           capture_output=True, text=True, timeout=300)
+    assert right.returncode == 0 and "world restored from the checkpoint of task 1" in right.stdout, right
