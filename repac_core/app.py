@@ -8,7 +8,7 @@ from typing import Any
 
 from .config import DEFAULT_FILE, AppConfig, load_config
 from .controller import RobotController
-from .errors import ConfigError, PluginError, RepacError
+from .errors import ConfigError, PlanError, PluginError, RepacError
 from .limits import TimeLimits
 from .manager import SkillsManager
 from .plan import ActionPlan, load_plan, parse_plan
@@ -102,12 +102,32 @@ class Application:
             path = Path(DEFAULT_FILE) if Path(DEFAULT_FILE).exists() else None
         return cls(load_config(path) if path else None, **kwargs)
 
-    def load_plan(self, path: str | Path) -> ActionPlan:
-        """Read and check a plan file against the installed skills."""
-        return load_plan(path, self.manager.describe)
+    def load_plan(self, path: str | Path, *, reach: bool = True) -> ActionPlan:
+        """Read and check a plan file against the installed skills and, when the robot answers
+        reach queries (:class:`~repac_core.robot.ReachQuery`) and ``reach`` is true, every
+        literal pose against the robot (:meth:`check_reach`): an unreachable one is a
+        :class:`PlanError` naming step, skill, parameter and pose before anything moves."""
+        plan = load_plan(path, self.manager.describe)
+        return self.check_reach(plan) if reach else plan
 
-    def parse_plan(self, data: Any, source: str = "<plan>") -> ActionPlan:
-        return parse_plan(data, self.manager.describe, source)
+    def parse_plan(self, data: Any, source: str = "<plan>", *, reach: bool = True) -> ActionPlan:
+        plan = parse_plan(data, self.manager.describe, source)
+        return self.check_reach(plan) if reach else plan
+
+    def check_reach(self, plan: ActionPlan) -> ActionPlan:
+        """``plan`` if the robot can reach each of its literal poses (or cannot tell), else a
+        :class:`PlanError` listing every step it refuses (:func:`repac_core.plan_check.check_plan`)."""
+        from .robot import ReachQuery
+
+        if not isinstance(self.robot, ReachQuery):
+            return plan
+        from .plan_check import check_plan
+
+        problems, _ = check_plan(plan, self.manager.skill_class, self.robot)
+        if problems:
+            name = getattr(getattr(self.robot, "info", None), "name", "?")
+            raise PlanError(plan.source, [f"{p} (robot {name!r}; nothing moved)" for p in problems])
+        return plan
 
     @property
     def planner(self) -> Any:

@@ -143,7 +143,7 @@ def _run_plan(manager: SkillsManager, args: argparse.Namespace) -> int:
     config = load_config(args.config) if args.config else None
     app = Application.from_file(None, manager=manager) if config is None else Application(config, manager=manager)
     try:
-        plan = app.load_plan(args.plan)
+        plan = app.load_plan(args.plan, reach=not args.check)  # --check lists the reach problems itself
         if args.check:
             return _check_plan(app, plan)
         app.tasks.on_progress = _StepPrinter()

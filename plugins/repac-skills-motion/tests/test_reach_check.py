@@ -65,7 +65,7 @@ def test_check_plan_names_each_unreachable_pose_and_moves_nothing(manager, tmp_p
     cell = manager.make_robot("mujoco_cell", {"data_dir": str(DATA)})
     app = Application(manager=manager, robot=cell)
     try:
-        plan = app.load_plan(_plan(tmp_path, NEAR, FAR, BELOW))
+        plan = app.load_plan(_plan(tmp_path, NEAR, FAR, BELOW), reach=False)  # checked here, below
         q, t = cell.joint_positions(), cell.time
         problems, checked = check_plan(plan, manager.skill_class, cell)
     finally:
@@ -100,3 +100,28 @@ def test_repac_run_dry_run_passes_a_reachable_plan_and_runs_no_step(tmp_path, ca
     out = capsys.readouterr().out
     assert "plan 'reach' checked: 4 step(s), 3 step(s) asked of robot" in out and "nothing moved" in out
     assert "[1/4]" not in out
+
+
+def test_plan_validation_refuses_an_unreachable_pose_before_anything_moves(manager, tmp_path, capsys) -> None:
+    """Loading a plan in an application whose robot answers reach queries checks every literal
+    pose: ``Application.load_plan`` and a plain ``repac run`` refuse, naming step, skill and pose."""
+    from repac_core.errors import PlanError
+
+    cell = manager.make_robot("mujoco_cell", {"data_dir": str(DATA)})
+    app = Application(manager=manager, robot=cell)
+    try:
+        with pytest.raises(PlanError) as error:
+            app.load_plan(_plan(tmp_path, NEAR, FAR, BELOW))
+        assert app.load_plan(_plan(tmp_path, NEAR, FAR), reach=False).steps  # the skills' checks alone
+    finally:
+        app.close()
+    problems = error.value.problems
+    assert len(problems) == 2 and problems[0].startswith("step 3 ('go2', skill 'move_linear'): parameter 'pose': "
+                                                         "pose (1.5, 0.0, 1.0) unreachable"), problems
+    assert "step 4 ('go3', skill 'move_to_pose')" in problems[1]
+    plan = _plan(tmp_path, NEAR, FAR)
+    assert repac_main(["run", str(plan), "--config", str(_config(tmp_path))]) == 2
+    captured = capsys.readouterr()
+    assert "step 3 ('go2', skill 'move_linear'): parameter 'pose': pose (1.5, 0.0, 1.0) unreachable" \
+        in captured.err and "nothing moved" in captured.err, captured.err
+    assert "[1/4]" not in captured.out  # no step ran
