@@ -78,6 +78,7 @@ nav:
       - Configuration: guide/configuration.md
       - The blackboard (stage 2): guide/blackboard.md
       - Missions and the planner (stage 3): guide/missions.md
+      - The execution record and resume: guide/record-and-resume.md
       - Plugins: guide/plugins.md
       - The marketplace: guide/marketplace.md
       - Layout and packages: guide/layout.md

@@ -92,6 +92,11 @@ PACKAGE_DATA = Path(__file__).resolve().parent / "cell_data"
 """The YAML files the wheel carries (the default)."""
 
 
+#: libyaml's safe loader when PyYAML has it: about 10x faster on these files (0.2 s of every cell
+#: build, and so of every restart, with the pure-Python one); the same data either way.
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
 def find_data_folder() -> Path:
     """The cell's data folder: ``$REPAC_LEGO_DATA`` if set, else the files this package carries."""
     return Path(os.environ[DATA_ENV]) if os.environ.get(DATA_ENV) else PACKAGE_DATA
@@ -109,5 +114,5 @@ def load_cell_data(folder: str | Path | None = None, layout: str | Path | None =
     for name in _FILES:
         path = Path(layout) if name == "layout.yaml" and layout is not None else folder / name
         with open(path, encoding="utf-8") as f:
-            sections[name.removesuffix(".yaml")] = yaml.safe_load(f)
+            sections[name.removesuffix(".yaml")] = yaml.load(f, Loader=_LOADER)  # noqa: S506 - a safe loader
     return CellData(folder=folder, **sections)
