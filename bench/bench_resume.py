@@ -12,8 +12,10 @@ the line announcing its first step. The ratio shows what resuming adds over a pl
 start. Best of 5 each, interleaved. Target: restart to moving < 2 s (wall time; the
 machine may be busy, so the children's CPU time is printed beside it).
 
-Note: the cell's physics is not checkpointed with the record: the resumed run's world
-is the cell data's initial one, not the one the crash left (see repac_core.resume).
+The resumed run restores the cell's checkpoint from the record (the world as step 10
+found it) before it goes on: included in the figure. Where the time goes (``python -X
+importtime``): importing MuJoCo with numpy and its EGL bindings, dm_control's MJCF and
+the cell's modules is most of the child's CPU time, building the cell's model the rest.
 
     MUJOCO_GL=egl python bench/bench_resume.py
 """
