@@ -72,7 +72,9 @@ def app(manager: SkillsManager, cell):
 
 
 def run(app: Application, *steps: dict[str, Any]) -> Task:
-    plan = app.parse_plan({"name": "test", "steps": list(steps)})
+    # reach=False: these tests drive the skills' own run-time refusals (a pose known only at run
+    # time, from a reference, meets them there); plan validation's reach check is test_reach_check's
+    plan = app.parse_plan({"name": "test", "steps": list(steps)}, reach=False)
     return app.run(plan, timeout=60)
 
 
