@@ -74,16 +74,14 @@ CREATE TABLE IF NOT EXISTS repac_events (
     data TEXT
 );
 CREATE TABLE IF NOT EXISTS repac_checkpoints (
-    id INTEGER PRIMARY KEY AUTOINCREMENT,  -- in order of writing: the newest is the world's last state
-    task INTEGER NOT NULL,
+    task INTEGER PRIMARY KEY,  -- one per task, its newest (replaced in place: cheap at every step)
     time REAL NOT NULL,
     step TEXT NOT NULL,  -- the step it was taken in, and when: "STEP started", "STEP wrote the board", "end"
     state BLOB NOT NULL
 );
 """
 _EVENT = "INSERT INTO repac_events (task, time, kind, name, what, data) VALUES (?, ?, ?, ?, ?, ?)"
-_FORGET = "DELETE FROM repac_checkpoints WHERE task = ?"  # one per task: the newest
-_CHECKPOINT = "INSERT INTO repac_checkpoints (task, time, step, state) VALUES (?, ?, ?, ?)"
+_CHECKPOINT = "INSERT OR REPLACE INTO repac_checkpoints (task, time, step, state) VALUES (?, ?, ?, ?)"
 
 
 class RecordError(RepacError):
@@ -267,7 +265,7 @@ class Recorder:
 
     def _checkpoint_rows(self, task: int, when: str) -> list[tuple[str, tuple[Any, ...]]]:
         state = self.robot.checkpoint()
-        return [(_FORGET, (task,)), (_CHECKPOINT, (task, time.time(), when, state))]
+        return [(_CHECKPOINT, (task, time.time(), when, state))]
 
     def _take(self) -> list[tuple[Any, ...]]:
         """The pending batch, emptied in place (the task controller holds the list); an event
@@ -493,7 +491,8 @@ class Checkpoint:
 
 
 def read_checkpoint(path: str | Path, tasks: Iterable[int]) -> Checkpoint | None:
-    """The newest checkpoint of any of ``tasks`` (a resumed task and those it resumed), or None."""
+    """The newest checkpoint of any of ``tasks`` (a resumed task and those it resumed), or None:
+    each task keeps its newest, and a task that resumes another is numbered after it."""
     path = Path(path)
     ids = sorted(set(tasks))
     if not ids:
@@ -505,7 +504,7 @@ def read_checkpoint(path: str | Path, tasks: Iterable[int]) -> Checkpoint | None
             return None
         marks = ", ".join("?" * len(ids))
         row = db.execute(f"SELECT task, step, time, state FROM repac_checkpoints WHERE task IN ({marks}) "
-                         "ORDER BY id DESC LIMIT 1", ids).fetchone()
+                         "ORDER BY task DESC LIMIT 1", ids).fetchone()  # a resume's task is newer
     except sqlite3.DatabaseError as error:
         raise RecordError(path, f"damaged ({error})") from error
     finally:

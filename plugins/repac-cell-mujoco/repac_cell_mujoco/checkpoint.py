@@ -10,8 +10,10 @@ A brick is held by contact and friction alone (no weld), so restoring the
 positions restores the grasp.
 
 The bytes: a marker, a JSON header (format, model, the arrays' names and shapes) and
-the arrays as little-endian float64 (data, never code; cheap enough to take at every
-step, about 50 us, where an ``.npz`` archive took a millisecond). It names the model it belongs to, by its sizes and the
+the arrays as little-endian float64, zlib-compressed (data, never code). Cheap enough
+to take at every step: about 100 us, and about 1 kB (resting bricks' zero velocities
+compress well), so that the record's transaction stays within a page or two.
+It names the model it belongs to, by its sizes and the
 SHA-256 of MuJoCo's binary model as built (before any run changed it), so a
 checkpoint of another cell (other data, another layout or seed) is refused with
 one message naming both, the cell left as it was.
@@ -21,6 +23,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import zlib
 from typing import TYPE_CHECKING, Any
 
 import mujoco
@@ -65,7 +68,7 @@ def save(cell: MujocoCell) -> bytes:
     meta = {"format": FORMAT, **cell.identity,
             "arrays": [(name, list(np.shape(a))) for name, a in arrays]}
     head = json.dumps(meta).encode()
-    body = b"".join(np.ascontiguousarray(a, "<f8").tobytes() for _, a in arrays)
+    body = zlib.compress(b"".join(np.ascontiguousarray(a, "<f8").tobytes() for _, a in arrays), 1)
     return _MAGIC + len(head).to_bytes(4, "little") + head + body
 
 
@@ -76,6 +79,10 @@ def _parse(blob: bytes) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
     size = int.from_bytes(blob[len(_MAGIC):len(_MAGIC) + 4], "little")
     start = len(_MAGIC) + 4 + size
     meta = json.loads(blob[len(_MAGIC) + 4:start].decode())
+    try:
+        blob, start = zlib.decompress(blob[start:]), 0
+    except zlib.error as error:
+        raise ValueError(f"its data are damaged ({error})") from error
     arrays: dict[str, np.ndarray] = {}
     for name, shape in meta.get("arrays", []) if meta.get("format") == FORMAT else []:
         count = int(np.prod(shape)) if shape else 1
