@@ -73,7 +73,7 @@ class Application:
         self.context.observers.append(record.observe)
         from .robot import checkpointer
 
-        record.attach_robot(checkpointer(self.robot))
+        record.attach_robot(checkpointer(self.robot) if self.config.record_checkpoints else None)
         if board is not None:
             record.attach_board(board)
         self.tasks.record = self.controller.record = record

@@ -123,6 +123,9 @@ KEYS: tuple[Key, ...] = (
     Key("record.path", "str", None, "the SQLite file of the execution record (`repac trace`); by default "
         "the blackboard's file at stage 2 and 3, and no record at stage 1"),
     Key("record.enabled", "bool", True, "`false` keeps no execution record (and `--resume` cannot work)"),
+    Key("record.checkpoints", "bool", True, "`false` saves no robot state with the record (a robot that can "
+        "save one, like the simulated cell: about 50 us and 1 kB a step); `--resume` then goes on from the "
+        "world as it is"),
 )
 
 
@@ -143,6 +146,7 @@ class AppConfig:
     watchdog: WatchdogConfig = field(default_factory=WatchdogConfig)
     record_path: str | None = None
     record_enabled: bool = True
+    record_checkpoints: bool = True
 
 
 def default_config_file() -> Path | None:
@@ -228,12 +232,12 @@ def parse_config(data: dict[str, Any], source: str = "<config>") -> AppConfig:
     for component in sorted(allowed - set(components)):
         raise fail(f"components.{component}", f"missing: stage {stage} needs it")
     watchdog = parse_watchdog(data.get("watchdog", {}), fail)
-    record_path, record_enabled = _record(_table(data, "record", fail), fail)
+    record_path, record_enabled, checkpoints = _record(_table(data, "record", fail), fail)
     return AppConfig(name, stage, robot_name, robot, {k: dict(v) for k, v in components.items()}, source,
-                     watchdog, record_path, record_enabled)
+                     watchdog, record_path, record_enabled, checkpoints)
 
 
-def _record(table: dict[str, Any], fail: Any) -> tuple[str | None, bool]:
+def _record(table: dict[str, Any], fail: Any) -> tuple[str | None, bool, bool]:
     """The ``[record]`` keys: where the execution record goes, and whether there is one."""
     known = section_keys("record")
     for key in table:
@@ -242,9 +246,10 @@ def _record(table: dict[str, Any], fail: Any) -> tuple[str | None, bool]:
     path, enabled = table.get("path"), table.get("enabled", True)
     if path is not None and (not isinstance(path, str) or not path):
         raise fail("record.path", "must be a file path")
-    if not isinstance(enabled, bool):
-        raise fail("record.enabled", f"must be true or false, got {enabled!r}")
-    return path, enabled
+    for key in ("enabled", "checkpoints"):
+        if not isinstance(table.get(key, True), bool):
+            raise fail(f"record.{key}", f"must be true or false, got {table[key]!r}")
+    return path, enabled, table.get("checkpoints", True)
 
 
 def _table(data: dict[str, Any], key: str, fail: Any) -> dict[str, Any]:

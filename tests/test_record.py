@@ -226,9 +226,10 @@ def test_another_programs_database_as_the_record_is_refused_and_untouched(manage
 
 
 @pytest.mark.parametrize("table, key, problem", [
-    ({"where": "x"}, "record.where", "unknown key (keys: path, enabled)"),
+    ({"where": "x"}, "record.where", "unknown key (keys: path, enabled, checkpoints)"),
     ({"path": 3}, "record.path", "must be a file path"),
     ({"enabled": "yes"}, "record.enabled", "must be true or false"),
+    ({"checkpoints": 1}, "record.checkpoints", "must be true or false"),
 ])
 def test_bad_record_keys_name_the_key(table, key, problem):
     with pytest.raises(ConfigError) as raised:

@@ -52,3 +52,35 @@ def test_a_checkpoint_of_another_model_is_refused_naming_both_and_changes_nothin
 def test_bytes_that_are_no_checkpoint_are_refused(cell):
     with pytest.raises(CheckpointError, match="not a checkpoint of the MuJoCo cell"):
         cell.restore_checkpoint(b"SQLite format 3\x00 or anything else")
+
+
+def test_the_record_saves_the_cell_with_each_step_and_checkpoints_false_saves_none(cell, tmp_path):
+    """The record (in its own file) holds the cell's checkpoint of the task's end; with
+    ``[record] checkpoints = false`` it holds none."""
+    from repac_core import SkillsManager
+    from repac_core.app import Application
+    from repac_core.config import parse_config
+    from repac_core.record import read_checkpoint, read_tasks
+
+    manager = SkillsManager()
+    manager.load()
+    if "move_joints" not in manager.skills:
+        pytest.skip("repac-skills-motion is not installed")
+    plan = {"steps": [{"skill": "move_joints", "parameters": {"joints": [0.1, 0, 0, 0, 0.5, 0]}}]}
+    for checkpoints in (True, False):
+        path = tmp_path / f"record-{checkpoints}.sqlite"
+        config = parse_config({"record": {"path": str(path), "checkpoints": checkpoints}})
+        app = Application(config, manager=manager, robot=MujocoCell({"data_dir": str(cell.data.folder)}))
+        try:
+            assert app.run(app.parse_plan(plan)).status.value == "done"
+            robot = app.robot
+            saved = read_checkpoint(path, [t.id for t in read_tasks(path)])
+        finally:
+            app.close()
+        if not checkpoints:
+            assert saved is None
+            continue
+        assert saved is not None and saved.step == "end"
+        fresh = MujocoCell({"data_dir": str(cell.data.folder)})
+        fresh.restore_checkpoint(saved.state)
+        assert fresh.time == robot.time and fresh.joint_positions() == robot.joint_positions()
