@@ -96,6 +96,8 @@ def event_line(start: float, event: Any) -> str:
     if event.kind == "board":
         what = f" {json.dumps(data['parameters'])}" if data else ""
         return f"{head}board {event.what} {event.name}{what}"
+    if event.what == "plan" and isinstance(data, dict):  # a planned plan's steps, recorded with its task
+        return f"{head}task plan recorded: {len(data.get('steps', []))} step(s)"
     return f"{head}task {event.what}"
 
 
