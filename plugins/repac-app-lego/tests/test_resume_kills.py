@@ -162,3 +162,46 @@ def test_a_checkpoint_of_another_cell_is_refused_in_one_message_and_nothing_is_o
     right = subprocess.run([*run, "--config", "cell0.toml", "--resume"], cwd=tmp_path, env=env,
                            capture_output=True, text=True, timeout=300)
     assert right.returncode == 0 and "world restored from the checkpoint of task 1" in right.stdout, right
+
+
+def test_without_a_world_checkpoint_a_brick_held_when_the_process_died_stops_the_resume(stage):
+    """A robot that saved no state (no checkpoint in the record) and a blackboard saying the gripper
+    holds a brick: the cell restarts with that brick on the table, so the resume refuses, saying why,
+    and nothing moves."""
+    from repac_core.record import TaskRecord
+    from repac_core.resume import ResumePoint
+
+    from repac_app_lego.resuming import ResumeError, put_world_back
+
+    with stage.board.transaction() as tx:
+        tx.update("gripper", holds="brick1")
+    task = TaskRecord(1, "cross", "cross.yaml", "", 6, 1, "running", 0.0, None, None, None)
+    t = stage.cell.time
+    with pytest.raises(ResumeError) as error:
+        put_world_back(stage.cell, stage.board, ResumePoint(task, 2), stage.restore_scene)
+    assert "brick brick1 was held by the gripper when the process died" in str(error.value)
+    assert "no world checkpoint recorded" in str(error.value) and "--fresh" in str(error.value)
+    assert stage.cell.time == t
+
+
+def test_a_stage_3_run_killed_mid_mission_resumes_and_fills_every_slot(tmp_path, manager):
+    """``repac demo --stage 3`` killed once a step of its mission is done (a printed line), then
+    ``--resume``: the mission's recorded plan goes on with the world restored; every slot checked."""
+    env = {**os.environ, "MUJOCO_GL": "egl", "PYTHONUNBUFFERED": "1"}
+    demo = [sys.executable, "-m", "repac_core.cli", "demo", "--stage", "3", "--data-dir", str(DATA)]
+    child = subprocess.Popen(demo, cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+                             text=True)
+    try:
+        for line in child.stdout:
+            if "[3/" in line and "done" in line:  # the mission's third step (a pick and a place before it)
+                child.send_signal(signal.SIGKILL)
+                break
+        assert child.wait(300) == -signal.SIGKILL
+    finally:
+        child.kill()
+        child.stdout.close()
+    resumed = subprocess.run([*demo, "--resume"], cwd=tmp_path, env=env, capture_output=True, text=True,
+                             timeout=600)
+    assert resumed.returncode == 0, (resumed.stdout, resumed.stderr)
+    assert "world restored from the checkpoint of task" in resumed.stdout
+    assert "8/8 slots hold one brick of their type" in resumed.stdout and "; PASS" in resumed.stdout
