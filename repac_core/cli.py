@@ -143,7 +143,8 @@ def _run_plan(manager: SkillsManager, args: argparse.Namespace) -> int:
     config = load_config(args.config) if args.config else None
     app = Application.from_file(None, manager=manager) if config is None else Application(config, manager=manager)
     try:
-        plan = app.load_plan(args.plan)
+        # --check and --dry-run list the reach problems themselves, so the load does not refuse them
+        plan = app.load_plan(args.plan, reach=not (args.check or args.dry_run))
         if args.dry_run:
             return _dry_run(app, plan, args.json)
         if args.check:
@@ -243,7 +244,13 @@ def _run_mission(manager: SkillsManager, args: argparse.Namespace) -> int:
                 print(f"  {index:3}. {step.skill} {arguments}")
             return 0
         app.tasks.on_progress = _StepPrinter()
-        report = app.run_mission(mission, args.backend, on_event=lambda text: print(f"-- {text}", flush=True))
+        tell = lambda text: print(f"-- {text}", flush=True)  # noqa: E731
+        if args.resume:
+            from .mission_resume import resume_mission
+
+            report = resume_mission(app, mission, args.backend, on_event=tell)
+        else:
+            report = app.run_mission(mission, args.backend, on_event=tell)
     except (*PlanningFailure, PlannerCrash) as error:
         kind = {"NoPlanError": "no plan", "PlannerTimeout": "planner timeout"}.get(type(error).__name__,
                                                                                  "planner crash")
@@ -433,6 +440,9 @@ def build_parser(manager: SkillsManager, argv: Sequence[str] = ()) -> argparse.A
                               "repac run --dry-run); move nothing, write nothing")
     mission.add_argument("--json", action="store_true",
                          help="with --plan-only or --dry-run: the report as JSON")
+    mission.add_argument("--resume", action="store_true",
+                         help="go on with the mission's task a crash left unfinished (its recorded plan), then "
+                              "replan from the world as it is now if needed")
     mission.set_defaults(handler=_mission)
 
     _add_domain_commands(commands)
