@@ -175,8 +175,7 @@ def _check_plan(app: Application, plan: Any) -> int:
     problems, checked = check_plan(plan, app.manager.skill_class, app.robot)
     for problem in problems:
         print(f"{plan.source}: {problem}", file=sys.stderr)
-    robot = "no robot configured: nothing asked of one" if app.robot is None else \
-        f"{checked} step(s) asked of robot {app.robot.info.name!r}"
+    robot = _asked(app, checked)
     if problems:
         print(f"plan {plan.name!r}: {len(problems)} problem(s) in {len(plan.steps)} step(s) ({robot}); "
               "nothing moved", file=sys.stderr)
@@ -185,13 +184,20 @@ def _check_plan(app: Application, plan: Any) -> int:
     return 0
 
 
+def _asked(app: Application, checked: int) -> str:
+    """What the reachability check asked, for its summary line."""
+    if app.robot is None:
+        return "no robot configured: nothing asked of one"
+    return f"{checked} step(s) asked of robot {app.robot.info.name!r}"
+
+
 def _dry_run(app: Application, plan: Any, as_json: bool, planned: dict[str, Any] | None = None) -> int:
     """``--dry-run``: the reachability check (``--check``), then the symbolic run
     (:mod:`repac_core.dry_run`); exit 1 if either refuses a step, else 0."""
     from .dry_run import dry_run
     from .plan_check import check_plan
 
-    problems, _ = check_plan(plan, app.manager.skill_class, app.robot)
+    problems, checked = check_plan(plan, app.manager.skill_class, app.robot)
     report = dry_run(plan, app.services, app.manager.skill_class)
     if as_json:
         _dump({**(planned or {}), **report.to_json(), "ok": report.ok and not problems,
@@ -199,6 +205,8 @@ def _dry_run(app: Application, plan: Any, as_json: bool, planned: dict[str, Any]
         return EXIT_FAILED if problems or not report.ok else EXIT_OK
     for problem in problems:
         print(f"{plan.source}: {problem}", file=sys.stderr)
+    if not problems and app.robot is not None:  # what the robot was asked, as --check says it
+        print(f"plan {plan.name!r} checked: {len(plan.steps)} step(s), {_asked(app, checked)}; nothing moved")
     stream = sys.stdout if report.ok else sys.stderr
     for line in report.lines():
         print(line, file=stream)

@@ -244,12 +244,13 @@ def _for_stage(args: argparse.Namespace, stage: int, several: bool) -> argparse.
 
 
 def _cells(manager: Any, args: argparse.Namespace) -> int:
-    try:
-        from . import cells_demo
-    except ImportError as error:  # repac-zenoh is an extra of this application
-        print(f"repac demo: --cells needs repac-zenoh (pip install 'repac-app-lego[cells]'): {error}",
-              file=sys.stderr)
+    import importlib.util
+
+    if importlib.util.find_spec("repac_zenoh") is None:  # an extra of this application
+        print("repac demo: --cells needs repac-zenoh (pip install 'repac-app-lego[cells]')", file=sys.stderr)
         return 2
+    from . import cells_demo  # any other import error is a bug, and shows as one
+
     return cells_demo.handler(manager, args)
 
 

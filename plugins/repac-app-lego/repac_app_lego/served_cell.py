@@ -26,7 +26,7 @@ from typing import Any
 
 from repac_core import RepacError
 from repac_core.task import TaskStatus
-from repac_skills_lego.world import SUBTYPES
+from repac_skills_lego.stock import SUBTYPES
 
 from .stage2 import SETTLE
 from .stage2_products import load_data

@@ -74,7 +74,7 @@ def _check_round(folder: Path) -> None:
     """The checks of a round (``--fresh`` started it: the record holds its tasks only)."""
     from repac_cell_mujoco.cell import MujocoCell
     from repac_cell_mujoco.routines import placement_error
-    from repac_skills_lego.world import WorldCopy, supply
+    from repac_skills_lego.stock import WorldCopy, supply
 
     path = folder / "s.sqlite"
     tasks = read_tasks(path)
