@@ -35,6 +35,10 @@ from .robot import Motion, Robot
 from .states import RESTING, ROUTINE_DONE, Command, State, next_state
 from .values import check_value
 
+_EXECUTE = State.EXECUTE
+"""The control loop's state, looked up once: reading an Enum member off its class costs a Python-level
+lookup on every cycle (Python 3.11)."""
+
 _ROUTINES = {
     State.STARTING: "on_starting",
     State.EXECUTE: "on_execute",
@@ -215,7 +219,7 @@ class Skill:
         with self._drive:
             state = self._state
             try:
-                if state is State.EXECUTE:  # the control loop's case: one cycle of the work, nothing else
+                if state is _EXECUTE:  # the control loop's case: one cycle of the work, nothing else
                     done = self.on_execute()
                 else:
                     name = _ROUTINES.get(state)

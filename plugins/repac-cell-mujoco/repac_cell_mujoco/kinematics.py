@@ -25,6 +25,9 @@ except ImportError:  # pragma: no cover - another numpy layout
     _solve1 = None
 
 
+_clip = getattr(np, "_core", np).umath.clip  # the ufunc np.clip calls, without its Python wrapper
+
+
 def _solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``np.linalg.solve(a, b)`` for a float64 square ``a`` and vector ``b`` (a well-conditioned,
     damped system here), the same LAPACK call at a fraction of the overhead."""
@@ -74,6 +77,8 @@ class Kinematics:
         self._tcp_pos = self._data.site_xpos[self._site]
         self._tcp_mat = self._data.site_xmat[self._site]
         self._cur, self._local, self._err = np.empty(4), np.empty(3), np.empty(6)
+        self._system, self._dq = np.empty((6, 6)), np.empty(len(ids))
+        self._diagonal = self._system.reshape(36)[::7]  # a view of the damped system's diagonal
 
     def within_limits(self, q: Sequence[float], slack: float = 1e-9) -> bool:
         q = np.asarray(q)
@@ -86,9 +91,11 @@ class Kinematics:
     def positions(self, qs: np.ndarray) -> np.ndarray:
         """TCP positions for the joint vectors in the rows of ``qs``."""
         out = np.empty((len(qs), 3))
-        for i, q in enumerate(qs):
-            self._set(q)
-            out[i] = self._tcp_pos
+        model, data, qpos, qadr, tcp = self._model, self._data, self._qpos, self._qadr, self._tcp_pos
+        for i, q in enumerate(qs):  # ``_set`` inlined: the planner samples 33 of these per joint-space move
+            qpos[qadr] = q
+            mujoco.mj_kinematics(model, data)
+            out[i] = tcp
         return out
 
     def inertia(self, q: np.ndarray) -> np.ndarray:
@@ -148,17 +155,17 @@ class Kinematics:
         model, data, qpos, qadr, site = self._model, self._data, self._qpos, self._qadr, self._site
         tcp_pos, tcp_mat, cur, local, err = self._tcp_pos, self._tcp_mat, self._cur, self._local, self._err
         jacp, jacr = self._jacp, self._jacr
-        diagonal = slice(None, None, 7)  # of a flattened 6 x 6 matrix
-        biggest_of = np.maximum.reduce
+        ep, er = err[:3], err[3:]  # the residual is written straight into its halves
+        system, diagonal, dq = self._system, self._diagonal, self._dq
+        clip, subtract, matmul = _clip, np.subtract, np.matmul
         perr = rerr = math.inf
         for it in range(max_iterations):
             qpos[qadr] = q
             mujoco.mj_kinematics(model, data)
-            ep = position - tcp_pos
+            subtract(position, tcp_pos, out=ep)
             # rotation_error(quat, cur): world-frame rotation vector from the current orientation to quat
             mujoco.mju_mat2Quat(cur, tcp_mat)
             mujoco.mju_subQuat(local, quat, cur)
-            er = err[3:]
             mujoco.mju_rotVecQuat(er, local, cur)
             perr, rerr = math.sqrt(float(ep.dot(ep))), math.sqrt(float(er.dot(er)))
             if perr < ptol and rerr < rtol:
@@ -166,15 +173,15 @@ class Kinematics:
             mujoco.mj_comPos(model, data)  # the Jacobian at q (its kinematics were just computed)
             mujoco.mj_jacSite(model, data, jacp, jacr, site)
             jac = self._jac if self._jac is not None else self._jac_all[:, self._dadr]
-            err[:3] = ep
             # Damping grows with the error: big steps far away, Gauss-Newton close.
-            system = jac @ jac.T
-            system.ravel()[diagonal] += damping**2 * (1.0 + 100.0 * float(err @ err))
-            dq = jac.T @ _solve(system, err)
-            biggest = float(biggest_of(np.abs(dq)))
+            matmul(jac, jac.T, out=system)
+            diagonal += damping**2 * (1.0 + 100.0 * float(err @ err))
+            matmul(jac.T, _solve(system, err), out=dq)
+            biggest = max(map(abs, dq.tolist()))
             if biggest > max_step:
                 dq *= max_step / biggest
-            q = np.minimum(np.maximum(q + dq, lower), upper)
+            q = q + dq
+            clip(q, lower, upper, out=q)
         return IKResult(q, False, perr, rerr, max_iterations)
 
 

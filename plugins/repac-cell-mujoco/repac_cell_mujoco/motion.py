@@ -318,19 +318,21 @@ def _superpose(cell: MujocoCell, ends: tuple[float, np.ndarray, np.ndarray], q: 
     speed, accel = cell.speed_limits * (1.0 + 1e-6), cell.accel_limits * 1.05
     period = cell.control_period
     s, sdot, sddot = scaling
+    # Only the velocities decide the delay: the setpoints are summed once it is chosen.
     for delay in (*(d for d in _DELAYS if d < m), m):
         total = max(n + delay, m)
-        own_q = np.empty((total, q.shape[1]))
-        own_q[:delay], own_q[delay:delay + n], own_q[delay + n:] = q_start, q, q_end
-        own_v = np.zeros_like(own_q)
-        own_v[delay:delay + n] = qdot
-        sum_q, sum_v = own_q.copy(), own_v.copy()
-        sum_q[:m] += offsets
+        sum_v = np.zeros((total, q.shape[1]))
+        sum_v[delay:delay + n] = qdot
         sum_v[:m] += velocities
-        accelerations = np.abs(np.diff(sum_v, axis=0)) / period
-        if delay == m or ((np.abs(sum_v) <= speed).all() and (accelerations <= accel).all()):
+        if delay == m or ((np.abs(sum_v) <= speed).all()
+                          and (np.abs(sum_v[1:] - sum_v[:-1]) / period <= accel).all()):  # np.diff's
             break
+    sum_q = np.empty((total, q.shape[1]))
+    sum_q[:delay], sum_q[delay:delay + n], sum_q[delay + n:] = q_start, q, q_end
+    sum_q[:m] += offsets
     pad = total - delay - n
+    if delay == 0 and pad == 0:  # the usual case: this motion's own scaling, unshifted
+        return sum_q, sum_v, s, sdot, sddot
     s_all = np.concatenate([np.full(delay, s0), s, np.ones(pad)])
     sdot_all = np.concatenate([np.zeros(delay), sdot, np.zeros(pad)])
     sddot_all = np.concatenate([np.zeros(delay), sddot, np.zeros(pad)])

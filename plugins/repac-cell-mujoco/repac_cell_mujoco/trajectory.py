@@ -7,6 +7,8 @@ the path and a resumed motion ends at the very same target.
 
 from __future__ import annotations
 
+import bisect
+import itertools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -165,10 +167,14 @@ class Profile:
     ``at_time`` call from Python costs more than a whole tabulation).
     """
 
-    def __init__(self, start: np.ndarray, p: np.ndarray, v: np.ndarray, a: np.ndarray, j: np.ndarray,
+    def __init__(self, start: list[float], p: list[float], v: list[float], a: list[float], j: list[float],
                  end: float | None) -> None:
-        self._start, self._p, self._v, self._a, self._j = start, p, v, a, j
-        self._length = np.diff(start)  # each phase's duration
+        # Plain lists for :meth:`at` (one time: float arithmetic beats a dozen numpy calls on
+        # one-element arrays), one (4, phases) array of p, v, a, j for :meth:`at_many`.
+        self._starts, self._phases = start, list(zip(p, v, a, j, strict=True))
+        self._start = np.array(start)
+        self._coefficients = np.array((p, v, a, j))
+        self._length = self._start[1:] - self._start[:-1]  # each phase's duration (np.diff's subtraction)
         self.duration = float(start[-1])
         self._end = end  # exact final s (to_end: 1.0); None: wherever the brake ends
 
@@ -217,11 +223,10 @@ class Profile:
             p, v = [bp[k] for k in keep] + list(p[:7]), [bv[k] for k in keep] + list(v[:7])
             a, j = [ba[k] for k in keep] + list(a[:7]), [bj[k] for k in keep] + list(j)
         else:
-            p, v, a = p[:7], v[:7], a[:7]
-        start = np.zeros(len(durations) + 1)
-        np.cumsum(durations, out=start[1:])
+            p, v, a, j = list(p[:7]), list(v[:7]), list(a[:7]), list(j)
+        start = [0.0, *itertools.accumulate(durations)]  # np.cumsum's sums, in the same order
         end = 1.0 if to_end else float(profile.p[7])
-        return cls(start, np.array(p), np.array(v), np.array(a), np.array(j), end)
+        return cls(start, p, v, a, j, end)
 
     def at_many(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """s, ds/dt and d2s/dt2 at the times ``t`` (before 0: the start; after the end: the end, at rest)."""
@@ -229,12 +234,12 @@ class Profile:
         start = self._start
         k = start.searchsorted(t, "right")
         k -= 1
-        np.minimum(k, len(self._p) - 1, out=k)
+        np.minimum(k, len(self._phases) - 1, out=k)
         np.maximum(k, 0, out=k)
         dt = t - start[k]
         np.maximum(dt, 0.0, out=dt)
         np.minimum(dt, self._length[k], out=dt)
-        p, v, a, j = self._p[k], self._v[k], self._a[k], self._j[k]
+        p, v, a, j = self._coefficients[:, k]  # one gather for the four
         s = p + dt * (v + dt * (0.5 * a + dt * (j / 6.0)))
         sdot = v + dt * (a + dt * (0.5 * j))
         sddot = a + dt * j
@@ -246,5 +251,16 @@ class Profile:
         return s, sdot, sddot
 
     def at(self, t: float) -> tuple[float, float, float]:
-        s, sdot, sddot = self.at_many(np.array([t], dtype=float))
-        return float(s[0]), float(sdot[0]), float(sddot[0])
+        """:meth:`at_many` for one time, with the same arithmetic on floats."""
+        starts, phases = self._starts, self._phases
+        k = min(max(bisect.bisect_right(starts, t) - 1, 0), len(phases) - 1)  # searchsorted "right"
+        begin = starts[k]
+        dt = min(max(t - begin, 0.0), starts[k + 1] - begin)
+        p, v, a, j = phases[k]
+        if t >= self.duration:
+            return (self._end if self._end is not None else p + dt * (v + dt * (0.5 * a + dt * (j / 6.0))),
+                    0.0, 0.0)
+        s = p + dt * (v + dt * (0.5 * a + dt * (j / 6.0)))
+        if self._end is not None:
+            s = min(s, self._end)
+        return s, v + dt * (a + dt * (0.5 * j)), a + dt * j
