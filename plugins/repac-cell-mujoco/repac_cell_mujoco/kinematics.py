@@ -28,12 +28,16 @@ except ImportError:  # pragma: no cover - another numpy layout
 _clip = getattr(np, "_core", np).umath.clip  # the ufunc np.clip calls, without its Python wrapper
 
 
-def _solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+def _solve(a: np.ndarray, b: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """``np.linalg.solve(a, b)`` for a float64 square ``a`` and vector ``b`` (a well-conditioned,
-    damped system here), the same LAPACK call at a fraction of the overhead."""
+    damped system here), the same LAPACK call at a fraction of the overhead; into ``out`` if given."""
     if _solve1 is None:
-        return np.linalg.solve(a, b)
-    return _solve1(a, b, signature="dd->d")
+        x = np.linalg.solve(a, b)
+        if out is None:
+            return x
+        out[:] = x
+        return out
+    return _solve1(a, b, signature="dd->d") if out is None else _solve1(a, b, out=out, signature="dd->d")
 
 
 @dataclass(frozen=True)
@@ -77,7 +81,7 @@ class Kinematics:
         self._tcp_pos = self._data.site_xpos[self._site]
         self._tcp_mat = self._data.site_xmat[self._site]
         self._cur, self._local, self._err = np.empty(4), np.empty(3), np.empty(6)
-        self._system, self._dq = np.empty((6, 6)), np.empty(len(ids))
+        self._system, self._x, self._dq = np.empty((6, 6)), np.empty(6), np.empty(len(ids))
         self._diagonal = self._system.reshape(36)[::7]  # a view of the damped system's diagonal
 
     def within_limits(self, q: Sequence[float], slack: float = 1e-9) -> bool:
@@ -156,7 +160,7 @@ class Kinematics:
         tcp_pos, tcp_mat, cur, local, err = self._tcp_pos, self._tcp_mat, self._cur, self._local, self._err
         jacp, jacr = self._jacp, self._jacr
         ep, er = err[:3], err[3:]  # the residual is written straight into its halves
-        system, diagonal, dq = self._system, self._diagonal, self._dq
+        system, diagonal, x, dq = self._system, self._diagonal, self._x, self._dq
         clip, subtract, matmul = _clip, np.subtract, np.matmul
         perr = rerr = math.inf
         for it in range(max_iterations):
@@ -176,7 +180,7 @@ class Kinematics:
             # Damping grows with the error: big steps far away, Gauss-Newton close.
             matmul(jac, jac.T, out=system)
             diagonal += damping**2 * (1.0 + 100.0 * float(err @ err))
-            matmul(jac.T, _solve(system, err), out=dq)
+            matmul(jac.T, _solve(system, err, x), out=dq)
             biggest = max(map(abs, dq.tolist()))
             if biggest > max_step:
                 dq *= max_step / biggest
