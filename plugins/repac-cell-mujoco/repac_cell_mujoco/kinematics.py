@@ -83,6 +83,7 @@ class Kinematics:
         self._cur, self._local, self._err = np.empty(4), np.empty(3), np.empty(6)
         self._system, self._x, self._dq = np.empty((6, 6)), np.empty(6), np.empty(len(ids))
         self._diagonal = self._system.reshape(36)[::7]  # a view of the damped system's diagonal
+        self._full_inertia = np.empty((model.nv, model.nv))
 
     def within_limits(self, q: Sequence[float], slack: float = 1e-9) -> bool:
         q = np.asarray(q)
@@ -105,12 +106,11 @@ class Kinematics:
     def inertia(self, q: np.ndarray) -> np.ndarray:
         """The arm's joint-space inertia matrix at ``q`` (armature included), for torque feed-forward."""
         self._set(q)
-        m, d = self._model, self._data
+        m, d, full, dadr = self._model, self._data, self._full_inertia, self._dadr
         mujoco.mj_comPos(m, d)
         mujoco.mj_crb(m, d)
-        full = np.empty((m.nv, m.nv))
-        mujoco.mj_fullM(m, d, full)
-        return full[self._dadr][:, self._dadr]
+        mujoco.mj_fullM(m, d, full)  # into a buffer made once: the whole model's nv x nv
+        return full[dadr, dadr].copy() if isinstance(dadr, slice) else full[dadr][:, dadr]
 
     def fk(self, q: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
         """TCP position and (w, x, y, z) quaternion for joint vector ``q``."""

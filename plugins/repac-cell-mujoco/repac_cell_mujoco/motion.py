@@ -154,7 +154,7 @@ class ArmMotion(_CellMotion):
     def _hand_over(self, table: _Setpoints, k: int) -> None:
         """Finish inside the zone: the rest of the table is the next motion's tail."""
         q1 = self.path.q1
-        offsets = np.array(table.q[k:]) - q1 if k < table.count else np.zeros((0, len(q1)))
+        offsets = table.q_rows[k:] - q1 if k < table.count else np.zeros((0, len(q1)))
         velocities = table.qdot[k:] if k < table.count else np.zeros((0, len(q1)))
         self._cell._tail = Tail(q1, offsets, velocities, self.zone)
         self._done = True
@@ -264,6 +264,7 @@ class _Setpoints:
         # the ctrl row of setpoint and velocity feed-forward.
         self.count = count
         self.q: list[np.ndarray] = list(q)
+        self.q_rows: np.ndarray = q  # the same setpoints as one array (for a hand-over's tail)
         self.qdot: np.ndarray = qdot
         self.rows: list[np.ndarray] = list(cell._arm_rows(q + _feed_forward(cell, q, qdot), qdot))
         #: s, ds/dt and d2s/dt2 at the end of each cycle.

@@ -170,10 +170,12 @@ class Profile:
     def __init__(self, start: list[float], p: list[float], v: list[float], a: list[float], j: list[float],
                  end: float | None) -> None:
         # Plain lists for :meth:`at` (one time: float arithmetic beats a dozen numpy calls on
-        # one-element arrays), one (4, phases) array of p, v, a, j for :meth:`at_many`.
+        # one-element arrays), one (7, phases) array for :meth:`at_many`.
         self._starts, self._phases = start, list(zip(p, v, a, j, strict=True))
         self._start = np.array(start)
-        self._coefficients = np.array((p, v, a, j))
+        # p, v, a, j and the factors of the Horner forms below, a / 2, j / 6 and j / 2 (computed per
+        # phase instead of per time: the same products), gathered at once for many times.
+        self._coefficients = np.array((p, v, a, j, [0.5 * x for x in a], [x / 6.0 for x in j], [0.5 * x for x in j]))
         self._length = self._start[1:] - self._start[:-1]  # each phase's duration (np.diff's subtraction)
         self.duration = float(start[-1])
         self._end = end  # exact final s (to_end: 1.0); None: wherever the brake ends
@@ -239,9 +241,9 @@ class Profile:
         dt = t - start[k]
         np.maximum(dt, 0.0, out=dt)
         np.minimum(dt, self._length[k], out=dt)
-        p, v, a, j = self._coefficients[:, k]  # one gather for the four
-        s = p + dt * (v + dt * (0.5 * a + dt * (j / 6.0)))
-        sdot = v + dt * (a + dt * (0.5 * j))
+        p, v, a, j, half_a, sixth_j, half_j = self._coefficients[:, k]  # one gather for all
+        s = p + dt * (v + dt * (half_a + dt * sixth_j))
+        sdot = v + dt * (a + dt * half_j)
         sddot = a + dt * j
         over = t >= self.duration
         if self._end is not None:
