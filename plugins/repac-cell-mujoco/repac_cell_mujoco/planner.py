@@ -102,7 +102,8 @@ class Planner:
         blend = blend or Blend()
         path = JointPath(q0.copy(), self.solve(pose, q0))
         samples, lengths = self._tcp_lengths(path)
-        rate = max(float(np.max(np.diff(lengths))) * 32 * 1.05, 1e-9) if len(lengths) > 1 else 1e-9
+        # np.diff's subtraction and the largest step, without np.diff's and np.max's Python wrappers
+        rate = max(max((lengths[1:] - lengths[:-1]).tolist()) * 32 * 1.05, 1e-9) if len(lengths) > 1 else 1e-9
         limits = self._limits(path, self.speed_limits, blend.acceleration, speed / rate)
         return self._finish(path, limits, blend, samples, lengths)
 
