@@ -21,7 +21,8 @@ def make_pose(position: Sequence[float], quat: Sequence[float]) -> Pose:
     """Pose from a position and a (w, x, y, z) quaternion, normalised."""
     q = np.asarray(quat, dtype=float)
     q = q / norm(q)
-    return tuple(float(v) for v in (*position, *q))  # type: ignore[return-value]
+    # tolist: the same Python floats as float() of each element, in one call per array
+    return (*np.asarray(position, dtype=float).tolist(), *q.tolist())  # type: ignore[return-value]
 
 
 def split(pose: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
