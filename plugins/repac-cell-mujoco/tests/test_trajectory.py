@@ -38,6 +38,22 @@ def test_brake_stops_as_soon_as_the_limits_allow() -> None:
     assert (np.diff(s) >= -1e-12).all() and (np.abs(sddot) <= 10.0 + 1e-9).all()
 
 
+@pytest.mark.parametrize("make", [
+    lambda: Profile.to_end(0.0, 0.0, 0.0, Limits(1.7, 5.0, 80.0)),
+    lambda: Profile.to_end(0.3, 2.5, -2.0, Limits(2.0, 10.0, 200.0)),  # beyond the speed limit: ruckig brakes first
+    lambda: Profile.brake(0.5, 2.0, 5.0, Limits(3.0, 10.0, 100.0)),  # no fixed end
+])
+def test_profile_at_one_time_is_at_many_exactly(make) -> None:
+    """``at`` (plain floats, braking cycles and blend starts) gives the very numbers ``at_many``
+    (numpy, the tabulated cycles) gives, before the start, on phase boundaries and after the end."""
+    profile = make()
+    t = np.concatenate([[-0.1, 0.0], np.linspace(0.0, profile.duration, 397), profile._start,
+                        [profile.duration, profile.duration + 0.3]])
+    many = np.array(profile.at_many(t)).T
+    one_by_one = np.array([profile.at(float(x)) for x in t])
+    assert np.array_equal(one_by_one, many)
+
+
 def test_paths_evaluate_the_same_one_by_one_and_all_at_once() -> None:
     rng = np.random.default_rng(3)
     spline = SampledPath(np.cumsum(rng.normal(scale=0.05, size=(9, 6)), axis=0))
