@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import _thread
 import itertools
+import signal
 import threading
 import time
 from collections.abc import Callable
@@ -487,7 +488,16 @@ def _with(failure: StepFailure, broken: str | None) -> StepFailure:
 
 
 def _pass_on_interrupt() -> None:
-    """A KeyboardInterrupt raised on a controller thread goes to the main thread's handling."""
-    if threading.current_thread() is threading.main_thread():
+    """A KeyboardInterrupt raised on a controller thread goes to the main thread's handling.
+
+    A real SIGINT to the main thread where Python handles SIGINT: unlike
+    ``_thread.interrupt_main`` alone it wakes a main thread blocked in a wait (an
+    ``Event.wait(60)`` would otherwise notice only when its timeout ends).
+    """
+    main = threading.main_thread()
+    if threading.current_thread() is main:
         raise KeyboardInterrupt
-    _thread.interrupt_main()
+    if hasattr(signal, "pthread_kill") and main.ident is not None and callable(signal.getsignal(signal.SIGINT)):
+        signal.pthread_kill(main.ident, signal.SIGINT)
+    else:  # SIGINT ignored or left to the system (it would end the process), or no pthreads
+        _thread.interrupt_main()
