@@ -126,3 +126,24 @@ def manager_with(*skill_classes: type, **hooks) -> SkillsManager:
     manager = SkillsManager([plugin_module("test_skills", *skill_classes, **hooks)], installed=False)
     manager.load()
     return manager
+
+
+def stage3_config(folder: Path, board: Path, domain: Path, symbols: Path, planner: str = "", **more: str) -> Path:
+    """Write ``folder/repac.toml``: a stage-3 application over ``board`` (the blackboard's file),
+    ``domain`` and ``symbols``, the planner's work folder ``folder/plans``; ``planner`` adds
+    lines to its table (``backend = "pyperplan"``), ``more`` adds whole tables by name."""
+    config = folder / "repac.toml"
+    tables = "".join(f"[{name}]\n{body.strip()}\n" for name, body in more.items())
+    config.write_text(f"""[application]
+stage = 3
+[components.blackboard]
+path = "{board}"
+[components.knowledge_base]
+domain = "{domain}"
+symbols = "{symbols}"
+[components.planner]
+workdir = "{folder / 'plans'}"
+{planner.strip()}
+{tables}""", encoding="utf-8")
+    return config
+

@@ -10,7 +10,7 @@ import types
 
 import pytest
 import yaml
-from support import ROOT
+from support import ROOT, stage3_config
 
 from repac_core import PrimitiveSkill, SkillDescription, SkillsManager, hookimpl
 from repac_core.blackboard import Blackboard
@@ -48,21 +48,11 @@ def world(tmp_path):
     slot = board.query("location", kind="kit")[0]
     part = board.query("part", part_kind=slot["part_kind"])[0]
     board.close()
-    config = tmp_path / "repac.toml"
-    config.write_text(f"""[application]
-stage = 3
-[components.blackboard]
-path = "{state}"
-[components.knowledge_base]
-domain = "{cell.DOMAIN}"
-symbols = "{cell.SYMBOLS}"
-[components.planner]
-workdir = "{tmp_path / 'plans'}"
-[components.planner.actions]
-take-from-conveyor = {{ skill = "pick_part", parameters = {{ p = "part", c = "source", t = "" }} }}
-put-in-kit = {{ skill = "place_part", parameters = {{ p = "part", s = "slot" }} }}
-change-tool = {{ skill = "swap_tool", parameters = {{ old = "current", new = "tool" }} }}
-""", encoding="utf-8")
+    config = stage3_config(tmp_path, state, cell.DOMAIN, cell.SYMBOLS, **{"components.planner.actions": """
+take-from-conveyor = { skill = "pick_part", parameters = { p = "part", c = "source", t = "" } }
+put-in-kit = { skill = "place_part", parameters = { p = "part", s = "slot" } }
+change-tool = { skill = "swap_tool", parameters = { old = "current", new = "tool" } }
+"""})
     return types.SimpleNamespace(state=state, config=config, slot=slot.id, part=part.id, tmp=tmp_path)
 
 

@@ -12,7 +12,7 @@ import sys
 import threading
 
 import pytest
-from support import ROOT
+from support import ROOT, stage3_config
 
 PLANNING = ROOT / "tests" / "data" / "planning"
 DRIVER = ROOT / "tests" / "drivers" / "repac_with_test_skills.py"
@@ -113,19 +113,8 @@ def test_a_second_sigterm_aborts_too(tmp_path):
 
 
 def test_ctrl_c_on_a_mission_stops_the_running_step_and_exits_130(tmp_path):
-    config = tmp_path / "repac.toml"
-    config.write_text(f"""
-[application]
-stage = 3
-[components.blackboard]
-path = "{tmp_path / 'board.sqlite'}"
-[components.knowledge_base]
-domain = "{PLANNING / 'domain.pddl'}"
-symbols = "{PLANNING / 'symbols.yaml'}"
-[components.planner]
-workdir = "{tmp_path / 'plans'}"
-backend = "pyperplan"
-""")
+    config = stage3_config(tmp_path, tmp_path / "board.sqlite", PLANNING / "domain.pddl", PLANNING / "symbols.yaml",
+                           'backend = "pyperplan"')
     mission = tmp_path / "refill.yaml"
     mission.write_text('name: refill\ngoal: "(forall (?s - slot) (slot-filled ?s))"\n')
     no_lego = {"REPAC_DISABLE_PLUGINS": "skills_lego,skills_vision"}

@@ -13,6 +13,7 @@ import signal
 import sys
 
 import pytest
+from support import stage3_config
 from test_faults_signals import DRIVER, PLANNING, Process
 
 from repac_core.blackboard import Blackboard
@@ -24,19 +25,8 @@ ENV = {"REPAC_DISABLE_PLUGINS": "skills_lego,skills_vision", "REPAC_TEST_PICK_CY
 
 @pytest.fixture
 def stage3(tmp_path):
-    config = tmp_path / "repac.toml"
-    config.write_text(f"""
-[application]
-stage = 3
-[components.blackboard]
-path = "{tmp_path / 'board.sqlite'}"
-[components.knowledge_base]
-domain = "{PLANNING / 'domain.pddl'}"
-symbols = "{PLANNING / 'symbols.yaml'}"
-[components.planner]
-workdir = "{tmp_path / 'plans'}"
-backend = "pyperplan"
-""")
+    config = stage3_config(tmp_path, tmp_path / "board.sqlite", PLANNING / "domain.pddl", PLANNING / "symbols.yaml",
+                           'backend = "pyperplan"')
     (tmp_path / "refill.yaml").write_text('name: refill\ngoal: "(forall (?s - slot) (slot-filled ?s))"\n')
     seeded = Process(sys.executable, str(DRIVER), "seed", str(config), cwd=tmp_path, **ENV)
     assert seeded.finish(300)[0] == 0
