@@ -20,6 +20,7 @@ import argparse
 import contextlib
 import ctypes
 import os
+import shutil
 import signal
 import socket
 import subprocess
@@ -65,6 +66,7 @@ class CellProcess:
         self.endpoint = f"tcp/127.0.0.1:{_free_port()}"
         self.lines: list[str] = []
         self.ready = threading.Event()
+        self.serving = False  # it printed "serving on": its prepare function ran, its session is open
         config = folder / "repac.toml"
         config.write_text(cell_config(name, folder, data_dir), encoding="utf-8")
         args = [sys.executable, "-m", "repac_core", "serve", "--config", str(config), "--name", name,
@@ -84,13 +86,23 @@ class CellProcess:
         for line in self.proc.stdout:
             self.lines.append(line.rstrip("\n"))
             if "serving on" in line:
+                self.serving = True
                 self.ready.set()
         self.ready.set()  # the process ended: whoever waits learns it from poll()
 
     def wait_ready(self, timeout: float) -> None:
-        if not self.ready.wait(timeout) or self.proc.poll() is not None:
-            output = "\n".join(self.lines[-20:])
-            raise RepacError(f"cell {self.name!r} did not start (exit {self.proc.poll()}):\n{output}")
+        """Until the cell serves; a cell that ended first (its output closed, maybe not yet reaped)
+        or did not serve in time raises with its own last lines -- its own error, not a timeout."""
+        if self.ready.wait(timeout) and self.serving and self.proc.poll() is None:
+            return
+        if not self.serving:
+            self._reader.join(STOP_TIMEOUT)
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                self.proc.wait(STOP_TIMEOUT if self.ready.is_set() else 0.1)
+        output = "\n".join(f"  {line}" for line in self.lines[-20:]) or "  (no output)"
+        how = f"ended with exit {self.proc.returncode}" if self.proc.returncode is not None \
+            else f"did not serve within {timeout:g} s"
+        raise RepacError(f"cell {self.name!r} {how} before serving; its output:\n{output}")
 
     def stop(self) -> None:
         """SIGTERM, then wait; SIGKILL if it does not end."""
@@ -104,6 +116,8 @@ class CellProcess:
                 self.proc.kill()
                 self.proc.wait(STOP_TIMEOUT)
         self._reader.join(STOP_TIMEOUT)
+        if self.proc.stdout is not None and not self._reader.is_alive():
+            self.proc.stdout.close()
 
 
 @contextlib.contextmanager
@@ -172,8 +186,8 @@ def report(result: CellsRun, out: Callable[[str], None] = print) -> None:
     concurrent, sequential = outcome.makespan(), outcome.sequential()
     if concurrent is not None and sequential:
         cells = len({s.planned.cell for s in outcome.plan.steps})
-        out(f"\nmakespan: {concurrent:.2f} s simulated on {cells} cells side by side; the same steps one after "
-            f"the other (one cell doing every job): {sequential:.2f} s; ratio {concurrent / sequential:.2f} "
+        out(f"\nmakespan: {concurrent:.2f} s simulated on {_plural(cells, 'cell')} side by side; the same steps "
+            f"one after the other (one cell doing every job): {sequential:.2f} s; ratio {concurrent / sequential:.2f} "
             f"(wall {outcome.wall:.2f} s)")
 
 
@@ -183,43 +197,77 @@ def check_options(args: argparse.Namespace) -> str | None:
         return f"--cells must be 1 or more, got {args.cells}"
     if args.stage not in (None, 3):
         return "--cells runs the stage-3 refill mission (give no --stage, or --stage 3)"
-    if args.refill < 1:
-        return f"--refill must be 1 or more, got {args.refill}"
+    if args.refill is None:
+        args.refill = 2
+    slots = storage_slots(args.data_dir)
+    if not 1 <= args.refill <= slots:
+        return f"--refill {args.refill}: between 1 and {slots} (the storage has {slots} slots)"
     return None
 
 
+def storage_slots(data_dir: str | None) -> int:
+    """The storage's slot count in the cell's layout data (what ``--refill`` may empty)."""
+    return sum(len(row) for row in load_data(data_dir).layout["storage"]["rows"])
+
+
 def handler(manager: Any, args: argparse.Namespace) -> int:
-    """``repac demo --cells N``: exit 0 when the mission is achieved and every cell's check passes."""
+    """``repac demo --cells N``: exit 0 when the mission is achieved and every cell's check passes.
+
+    The cells' folder (configurations, blackboards, plans, in the temporary folder) is removed at
+    the end of a passing run unless ``--keep``; a failing run keeps it for a look, and says so."""
     problem = check_options(args)
     if problem:
         print(f"repac demo: {problem}", file=sys.stderr)
         return 2
     previous = signal.signal(signal.SIGTERM, _raise_interrupt)
     folder = Path(tempfile.mkdtemp(prefix="repac-cells-"))
-    started = time.perf_counter()
+    code = 1
     try:
-        print(f"starting {args.cells} served cell(s) on loopback, {args.refill} storage slot(s) to refill each "
-              f"(seeds {args.seed}..{args.seed + args.cells - 1}; files in {folder})", flush=True)
-        def announce(processes: list[CellProcess]) -> None:
-            print(f"  started {', '.join(f'{p.name} on {p.endpoint} (pid {p.proc.pid})' for p in processes)}",
-                  flush=True)
-        with served_cells(args.cells, args.seed, args.refill, folder, args.data_dir, announce) as processes:
-            print(f"  every cell ready after {time.perf_counter() - started:.1f} s (scene set, survey run)",
-                  flush=True)
-            result = run_mission(manager, processes, workdir=Path(args.plans) if args.plans else folder / "plan",
-                                 data_dir=args.data_dir, out=lambda text: print(text, flush=True))
-            report(result, lambda text: print(text, flush=True))
-        print(f"cells: {'PASS' if result.ok else 'FAIL'}; every cell process stopped", flush=True)
-        return 0 if result.ok else 1
+        code = _run(manager, args, folder)
+        return code
     except KeyboardInterrupt as interrupt:
         signum = interrupt.args[0] if interrupt.args else signal.SIGINT
         print(f"repac demo: {signal.Signals(signum).name}: every cell process stopped", file=sys.stderr, flush=True)
-        return 128 + signum
+        code = 128 + signum
+        return code
     except RepacError as error:
         print(f"repac demo: {error}", file=sys.stderr, flush=True)
-        return 2
+        code = 2
+        return code
     finally:
         signal.signal(signal.SIGTERM, previous)
+        _tidy(folder, keep=args.keep or code != 0)
+
+
+def _run(manager: Any, args: argparse.Namespace, folder: Path) -> int:
+    started = time.perf_counter()
+    print(f"starting {_plural(args.cells, 'served cell')} on loopback, {_plural(args.refill, 'storage slot')} "
+          f"to refill each (seeds {args.seed}..{args.seed + args.cells - 1}; files in {folder})", flush=True)
+
+    def announce(processes: list[CellProcess]) -> None:
+        print(f"  started {', '.join(f'{p.name} on {p.endpoint} (pid {p.proc.pid})' for p in processes)}",
+              flush=True)
+    with served_cells(args.cells, args.seed, args.refill, folder, args.data_dir, announce) as processes:
+        print(f"  every cell serving after {time.perf_counter() - started:.1f} s (scene set, survey run)",
+              flush=True)
+        result = run_mission(manager, processes, workdir=Path(args.plans) if args.plans else folder / "plan",
+                             data_dir=args.data_dir, out=lambda text: print(text, flush=True))
+        report(result, lambda text: print(text, flush=True))
+    print(f"cells: {'PASS' if result.ok else 'FAIL'}; every cell process stopped", flush=True)
+    return 0 if result.ok else 1
+
+
+def _tidy(folder: Path, *, keep: bool) -> None:
+    """Remove the cells' folder, or say where it stays."""
+    if keep:
+        print(f"files kept in {folder}", file=sys.stderr, flush=True)
+    else:
+        shutil.rmtree(folder, ignore_errors=True)
+        print(f"files in {folder} removed (--keep keeps them)", flush=True)
+
+
+def _plural(count: int, noun: str) -> str:
+    return f"{count} {noun}{'' if count == 1 else 's'}"
 
 
 def _raise_interrupt(signum: int, frame: Any) -> None:

@@ -177,8 +177,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
                        help="run the stage-3 refill as ONE mission over N simulated cells, each served by its own "
                             "process on loopback, their steps side by side; judged in every simulation, makespan "
                             "printed next to the same steps one after the other (needs repac-zenoh)")
-    cells.add_argument("--refill", type=int, metavar="K", default=2,
+    cells.add_argument("--refill", type=int, metavar="K", default=None,
                        help="with --cells: storage slots each cell refills (default 2; seeds --seed, --seed + 1...)")
+    cells.add_argument("--keep", action="store_true",
+                       help="with --cells: keep the cells' folder (removed at the end unless the demo fails)")
 
 
 def handler(manager: Any, args: argparse.Namespace) -> int:
@@ -191,6 +193,10 @@ def handler(manager: Any, args: argparse.Namespace) -> int:
 
     if getattr(args, "cells", None) is not None:
         return _cells(manager, args)
+    for option in ("refill", "keep"):
+        if getattr(args, option, None):
+            print(f"repac demo: --{option} needs --cells", file=sys.stderr)
+            return 2
     with StopOnSignals("repac demo") as guard:
         return guard.exit_code(_run_stages(manager, args, guard))
 

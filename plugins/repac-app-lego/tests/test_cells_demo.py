@@ -46,6 +46,8 @@ def test_two_cells_refill_both_storages_in_one_mission(tmp_path):
     assert concurrent < sequential and ratio == pytest.approx(concurrent / sequential, abs=0.01)
     assert "cells: PASS" in out
     assert all(_gone(pid) for pid in _pids(out))
+    folder = re.search(r"files in (\S+)\)", out).group(1)
+    assert f"files in {folder} removed" in out and not os.path.exists(folder)
 
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
@@ -103,3 +105,28 @@ def test_a_bad_refill_cell_option_is_refused_before_the_cell_serves(tmp_path, op
                           timeout=300)
     assert done.returncode != 0 and message in done.stderr, done.stderr
     assert "serving on" not in done.stdout
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["--cells", "2", "--refill", "99"], "repac demo: --refill 99: between 1 and 8 (the storage has 8 slots)"),
+    (["--cells", "1", "--refill", "0"], "repac demo: --refill 0: between 1 and 8"),
+    (["--refill", "3"], "repac demo: --refill needs --cells"),
+    (["--keep"], "repac demo: --keep needs --cells"),
+])
+def test_the_demos_own_options_are_checked_before_any_cell_starts(tmp_path, argv, message):
+    done = subprocess.run([*ARGV[:4], *argv], cwd=tmp_path, env=ENV, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 2 and done.stderr.strip().startswith(message), done.stdout + done.stderr
+    assert "starting" not in done.stdout and "ready" not in done.stdout
+
+
+def test_a_cell_that_dies_at_start_shows_its_own_error(tmp_path):
+    """A cell process that ends before serving (here: its prepare function refuses refill=99) is
+    reported with its own error output, not as a session timeout and never as ready."""
+    from repac_app_lego.cells_demo import served_cells
+    from repac_core.errors import RepacError
+
+    with pytest.raises(RepacError) as caught, served_cells(1, 0, 99, tmp_path):
+        pytest.fail("a cell that could not prepare was reported serving")
+    text = str(caught.value)
+    assert "cell 'cell1' ended with exit 2 before serving" in text, text
+    assert "--prepare-option refill=99: between 1 and 8 (the storage has 8 slots)" in text, text
