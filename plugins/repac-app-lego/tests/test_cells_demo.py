@@ -122,8 +122,9 @@ def test_the_demos_own_options_are_checked_before_any_cell_starts(tmp_path, argv
 def test_a_cell_that_dies_at_start_shows_its_own_error(tmp_path):
     """A cell process that ends before serving (here: its prepare function refuses refill=99) is
     reported with its own error output, not as a session timeout and never as ready."""
-    from repac_app_lego.cells_demo import served_cells
     from repac_core.errors import RepacError
+
+    from repac_app_lego.cells_demo import served_cells
 
     with pytest.raises(RepacError) as caught, served_cells(1, 0, 99, tmp_path):
         pytest.fail("a cell that could not prepare was reported serving")

@@ -32,3 +32,11 @@ class CellLost(RemoteError):
     def __init__(self, name: str, detail: str = "") -> None:
         self.name = name
         super().__init__(f"cell {name!r} lost" + (f": {detail}" if detail else ""))
+
+
+class InputFileError(RepacError):
+    """A plan or mission file given to a client cannot be read (nothing was sent)."""
+
+    def __init__(self, kind: str, path: object, problem: str) -> None:
+        self.kind, self.path = kind, path
+        super().__init__(f"{kind} file {path}: {problem}")

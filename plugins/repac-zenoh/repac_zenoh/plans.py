@@ -7,8 +7,21 @@ from pathlib import Path
 from typing import Any
 
 from repac_core import PlanError
+from repac_core.errors import MissionError
 from repac_core.files import read_yaml
 from repac_core.plan import ActionPlan, Ref
+
+from .errors import InputFileError
+
+
+def _read(path: Path, kind: str, invalid: Any) -> Any:
+    """The YAML in a plan or mission file; a missing or unreadable file names the file and its kind."""
+    try:
+        with path.open(encoding="utf-8"):
+            pass
+    except OSError as error:
+        raise InputFileError(kind, path, f"cannot read it ({error.strerror or error})") from error
+    return read_yaml(path, invalid, kind)
 
 
 def _value(value: Any) -> Any:
@@ -28,7 +41,7 @@ def plan_data(plan: ActionPlan | Mapping[str, Any] | list | str | Path) -> tuple
                  "steps": steps}, plan.source)
     if isinstance(plan, (str, Path)):
         path = Path(plan)
-        data = read_yaml(path, lambda problem: PlanError(str(path), [problem]), "plan")
+        data = _read(path, "plan", lambda problem: PlanError(str(path), [problem]))
         if isinstance(data, dict) and "name" not in data:
             data = {"name": path.stem, **data}
         return data, str(path)
@@ -41,10 +54,10 @@ def mission_data(mission: Mapping[str, Any] | str | Path) -> tuple[dict[str, Any
     """(mission data, source name) for mission data or a mission file."""
     if isinstance(mission, (str, Path)):
         path = Path(mission)
-        data = read_yaml(path, lambda problem: PlanError(str(path), [problem]), "mission")
+        data = _read(path, "mission", lambda problem: MissionError(f"mission file {path}: {problem}"))
         if not isinstance(data, dict):
-            raise PlanError(str(path), ["a mission file holds a mapping (name, goal)"])
+            raise MissionError(f"mission file {path}: must hold a mapping (name, goal)")
         return {"name": path.stem, **data}, str(path)
     if isinstance(mission, Mapping):
         return dict(mission), "<mission>"
-    raise PlanError("<mission>", [f"expected mission data or a file, got {type(mission).__name__}"])
+    raise MissionError(f"<mission>: expected mission data or a file, got {type(mission).__name__}")

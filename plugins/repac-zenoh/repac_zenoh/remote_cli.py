@@ -9,9 +9,11 @@ import threading
 import time
 from typing import Any
 
+from repac_core.cli import EXIT_FAILED, EXIT_OK, EXIT_PLANNING_FAILED
 from repac_core.task import Progress, TaskStatus
 
 from .client import RemoteCell, RemoteTask
+from .plans import mission_data, plan_data
 from .zconfig import DEFAULT_ENDPOINT
 
 COMMANDS = ("hold", "unhold", "stop", "abort")
@@ -38,6 +40,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def handler(manager: Any, args: argparse.Namespace) -> int:
+    if args.action == "run":  # a file the user names is read before anything waits on the network
+        plan_data(args.plan)
+    elif args.action == "mission":
+        mission_data(args.mission)
     cell = RemoteCell(args.cell, connect=args.connect, config_file=args.zenoh_config, timeout=args.timeout)
     try:
         return _ACTIONS.get(args.action, _command)(cell, args)
@@ -60,9 +66,9 @@ def _run(cell: RemoteCell, args: argparse.Namespace) -> int:
     cell.on_progress = lambda item: _print_progress(cell.name, item)
     task = cell.submit(args.plan)
     status = task.wait()
-    if task.lost:
+    if task.lost:  # the task did not end done: a failed task (the message says the cell was lost)
         print(_lost_report(task), file=sys.stderr)
-        return 3
+        return EXIT_FAILED
     if status is TaskStatus.DONE:
         print(f"plan {task.plan!r} done on cell {cell.name!r}: {len(task.steps)} step(s) in "
               f"{(task.finished or 0) - (task.started or 0):.2f} s")
@@ -74,8 +80,11 @@ def _run(cell: RemoteCell, args: argparse.Namespace) -> int:
 def _mission(cell: RemoteCell, args: argparse.Namespace) -> int:
     cell.on_progress = lambda item: _print_progress(cell.name, item)
     report = cell.run_mission(args.mission, args.backend, on_event=lambda text: print(f"-- {text}", flush=True))
+    if report.status == "planning failed":  # as `repac mission` on the cell itself
+        print(f"repac: {report.summary()}", file=sys.stderr)
+        return EXIT_PLANNING_FAILED
     print(report.summary())
-    return 0 if report.achieved else 1
+    return EXIT_OK if report.achieved else EXIT_FAILED
 
 
 def _command(cell: RemoteCell, args: argparse.Namespace) -> int:

@@ -25,6 +25,7 @@ import zenoh
 
 from repac_core import RepacError
 from repac_core.app import Application
+from repac_core.backend import PlannerCrash, PlanningFailure
 
 from . import keys, state
 from .errors import PayloadError
@@ -211,6 +212,11 @@ class CellServer:
                 report = MissionRunner(planner, run_plan, refresh, planner.attempts, on_event).run(mission, backend)
                 record.update(status="achieved" if report.achieved else "not achieved",
                               achieved=report.achieved, summary=report.summary())
+            except (*PlanningFailure, PlannerCrash) as error:  # as `repac mission` locally: exit 3
+                kind = {"NoPlanError": "no plan", "PlannerTimeout": "planner timeout"}.get(type(error).__name__,
+                                                                                         "planner crash")
+                record.update(status="planning failed", achieved=False,
+                              summary=f"mission {mission.name!r}: {kind}: {error}")
             except Exception as error:  # noqa: BLE001 - reported to the client, the cell goes on
                 record.update(status="failed", achieved=False, summary=f"mission {mission.name!r} failed: {error}")
             self.publish("mission", {"mission": number, "done": True, **record})

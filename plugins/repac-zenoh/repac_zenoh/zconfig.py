@@ -10,6 +10,7 @@ get repac's safe values; keys it sets are kept.
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -18,6 +19,9 @@ import zenoh
 from .errors import RemoteError
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
+#: zenoh's protocols addressed by HOST:PORT (unix sockets and others are passed to zenoh unchecked).
+IP_PROTOCOLS = ("tcp", "udp", "tls", "quic", "ws")
+_HOST_PORT = re.compile(r"(\[[0-9A-Fa-f:.]+\]|[^:/\[\]?#]+):(\d{1,5})")
 
 
 def session_config(*, listen: Sequence[str] | None = None, connect: Sequence[str] | None = None,
@@ -28,6 +32,9 @@ def session_config(*, listen: Sequence[str] | None = None, connect: Sequence[str
     chosen by the caller). A client fails to open when none of ``connect`` answers
     within ``open_timeout`` seconds, instead of waiting for ever.
     """
+    for which, given in (("listen", listen), ("connect", connect)):
+        for endpoint in given or ():
+            check_endpoint(endpoint, f"--{which}")
     config = _from_file(file) if file else zenoh.Config()
     unset = zenoh.Config()
     _default(config, unset, "mode", "peer")
@@ -42,6 +49,26 @@ def session_config(*, listen: Sequence[str] | None = None, connect: Sequence[str
         _default(config, unset, "connect/exit_on_failure", True)
         _default(config, unset, "connect/timeout_ms", int(open_timeout * 1000))
     return config
+
+
+def check_endpoint(endpoint: str, option: str) -> None:
+    """Refuse a malformed endpoint at once (zenoh itself would wait for its timeout, then say
+    "Timeout!"): ``PROTOCOL/HOST:PORT`` for the IP protocols, a known protocol for the rest."""
+    protocol, sep, address = str(endpoint).partition("/")
+    address = re.split(r"[?#]", address, maxsplit=1)[0]
+    problem = None
+    if not sep or not protocol or not address:
+        problem = "expected PROTOCOL/ADDRESS"
+    elif protocol in IP_PROTOCOLS:
+        match = _HOST_PORT.fullmatch(address)
+        if match is None:
+            problem = "expected HOST:PORT after the protocol"
+        elif not 0 <= int(match.group(2)) <= 65535:
+            problem = f"port {match.group(2)} is not 0 to 65535"
+    elif protocol not in ("unixsock-stream", "unixpipe", "serial", "vsock"):
+        problem = f"unknown protocol {protocol!r} ({', '.join(IP_PROTOCOLS)}, unixsock-stream...)"
+    if problem:
+        raise RemoteError(f"{option} {endpoint!r}: {problem}, e.g. {DEFAULT_ENDPOINT}")
 
 
 def endpoints(config: zenoh.Config, which: str) -> list[str]:
@@ -75,5 +102,9 @@ def open_session(config: zenoh.Config, what: str) -> zenoh.Session:
     except Exception as error:  # noqa: BLE001 - zenoh's ZError carries the reason
         where = ", ".join(endpoints(config, "connect") or endpoints(config, "listen")) or "no endpoint"
         reason = str(error).split(" at /", 1)[0]  # zenoh appends the Rust source location
+        if "Address already in use" in reason or "AddrInUse" in reason:
+            listen = ", ".join(endpoints(config, "listen")) or where
+            raise RemoteError(f"{what}: cannot listen on {listen}: the port is already in use (another cell or "
+                              "program holds it; pick another with --listen)") from error
         raise RemoteError(f"{what}: cannot open a zenoh session on {where} (nothing answered, or the "
                           f"credentials were refused): {reason}") from error

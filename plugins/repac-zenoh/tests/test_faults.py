@@ -57,7 +57,7 @@ def test_repac_remote_run_says_which_steps_were_done_when_the_cell_dies(serve, t
         if remote.poll() is None:
             remote.kill()
             remote.communicate()
-    assert remote.returncode == 3
+    assert remote.returncode == 1  # the task did not end done (a failed task); stderr says lost
     assert "cell 'cell1' lost during task 1 (step 2/2 'pause'); steps done: first" in err
 
 

@@ -58,3 +58,19 @@ def test_repac_remote_mission_prints_the_report(serve, symbolic, tmp_path):
     assert "mission 'refill': achieved after 1 attempt(s)" in done.stdout
     assert "-- attempt 1: planned 4 step(s)" in done.stdout
     assert done.stdout.count("(place_brick) done") == 2
+
+
+def test_an_unreachable_goal_exits_3_remotely_as_locally(serve, symbolic, tmp_path):
+    """``repac remote CELL mission``: planning failed is exit 3, as ``repac mission`` on the cell."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    served = serve("cellD", args=symbolic)
+    mission = tmp_path / "never.yaml"
+    mission.write_text('goal: "(and (slot-filled slot_0) (not (slot-filled slot_0)))"\n', encoding="utf-8")
+    repac = str(Path(sys.executable).with_name("repac"))
+    done = subprocess.run([repac, "remote", "cellD", "--connect", served.endpoint, "mission", str(mission)],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 3, done.stdout + done.stderr
+    assert "mission 'never': no plan" in done.stderr, done.stderr

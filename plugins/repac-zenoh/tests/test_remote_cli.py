@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import socket
 import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 from repac_zenoh import connect
 
 REPAC = str(Path(sys.executable).with_name("repac"))
@@ -60,3 +62,43 @@ def test_status_follow_prints_events_as_they_come(cell):
         follow.communicate(timeout=60)
     assert any("log: STARTING -> EXECUTE" in line for line in seen), seen
     assert any("z (log) started" in line for line in seen), seen
+
+
+def test_a_missing_plan_or_mission_file_is_named_before_any_connection(tmp_path):
+    """Nothing listens on the default endpoint here: the file is refused first, at once."""
+    for action, kind in (("run", "plan"), ("mission", "mission")):
+        done = subprocess.run([REPAC, "remote", "cell1", action, "pilar.yaml"], cwd=tmp_path,
+                              capture_output=True, text=True, timeout=120)
+        assert done.returncode == 2, done.stderr
+        assert f"{kind} file pilar.yaml: cannot read it (No such file or directory)" in done.stderr, done.stderr
+        assert "invalid action plan" not in done.stderr
+    (tmp_path / "list.yaml").write_text("- a\n", encoding="utf-8")
+    done = subprocess.run([REPAC, "remote", "cell1", "mission", "list.yaml"], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2 and "mission file list.yaml: must hold a mapping (name, goal)" in done.stderr
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["serve", "--listen", "tcp/127.0.0.1"], "--listen 'tcp/127.0.0.1': expected HOST:PORT after the protocol"),
+    (["serve", "--listen", "127.0.0.1:7447"], "--listen '127.0.0.1:7447': expected PROTOCOL/ADDRESS"),
+    (["remote", "cell1", "--connect", "tcp/127.0.0.1", "status"],
+     "--connect 'tcp/127.0.0.1': expected HOST:PORT after the protocol"),
+    (["remote", "cell1", "--connect", "tcp/127.0.0.1:99999", "status"], "port 99999 is not 0 to 65535"),
+    (["remote", "cell1", "--connect", "tpc/127.0.0.1:7447", "status"], "unknown protocol 'tpc'"),
+])
+def test_a_malformed_endpoint_is_refused_at_once_naming_the_option(tmp_path, argv, message):
+    done = subprocess.run([REPAC, *argv], cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2 and message in done.stderr, done.stderr
+    assert "Timeout" not in done.stderr and "serving on" not in done.stdout
+
+
+def test_serving_on_a_port_in_use_says_so(tmp_path):
+    with socket.socket() as holder:
+        holder.bind(("127.0.0.1", 0))
+        holder.listen()
+        endpoint = f"tcp/127.0.0.1:{holder.getsockname()[1]}"
+        done = subprocess.run([REPAC, "serve", "--listen", endpoint], cwd=tmp_path, capture_output=True, text=True,
+                              timeout=120)
+    assert done.returncode == 2, done.stderr
+    assert f"cannot listen on {endpoint}: the port is already in use" in done.stderr, done.stderr
+    assert "credentials" not in done.stderr and "serving on" not in done.stdout
