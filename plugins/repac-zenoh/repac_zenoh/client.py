@@ -25,7 +25,7 @@ from . import keys
 from .errors import CellNotFound, RemoteError
 from .plans import mission_data, plan_data
 from .wire import dumps
-from .zconfig import DEFAULT_ENDPOINT, endpoints, open_session, session_config
+from .zconfig import default_endpoint, endpoints, open_session, session_config
 
 
 class RemoteTask:
@@ -116,7 +116,7 @@ class RemoteCell:
                  timeout: float = 5.0, on_progress: Callable[[Progress], None] | None = None) -> None:
         self.name, self.timeout, self.on_progress = keys.check_name(name), timeout, on_progress
         if connect is None and config_file is None:
-            connect = [DEFAULT_ENDPOINT]
+            connect = [default_endpoint()]
         config = session_config(connect=connect, file=config_file, open_timeout=timeout)
         self.endpoints = endpoints(config, "connect")
         self.session = open_session(config, f"cell {name!r}")

@@ -14,7 +14,7 @@ from repac_core.task import Progress, TaskStatus
 
 from .client import RemoteCell, RemoteTask
 from .plans import mission_data, plan_data
-from .zconfig import DEFAULT_ENDPOINT
+from .zconfig import DEFAULT_ENDPOINT, ENDPOINT_VARIABLE
 
 COMMANDS = ("hold", "unhold", "stop", "abort")
 
@@ -22,7 +22,8 @@ COMMANDS = ("hold", "unhold", "stop", "abort")
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("cell", help="the served cell's name")
     parser.add_argument("--connect", action="append", metavar="ENDPOINT",
-                        help=f"zenoh endpoint of the cell, repeatable (default: {DEFAULT_ENDPOINT})")
+                        help=f"zenoh endpoint of the cell, repeatable (default: ${ENDPOINT_VARIABLE}, else "
+                             f"{DEFAULT_ENDPOINT})")
     parser.add_argument("--zenoh-config", metavar="FILE", help="zenoh's own configuration file (JSON5)")
     parser.add_argument("--timeout", type=float, default=5.0, help="seconds to wait for an answer (default 5)")
     actions = parser.add_subparsers(dest="action", required=True)

@@ -25,15 +25,15 @@ from repac_core.config import DEFAULT_FILE, AppConfig, load_config
 from repac_core.task import FINISHED
 
 from .server import CellServer
-from .zconfig import DEFAULT_ENDPOINT, endpoints, session_config
+from .zconfig import DEFAULT_ENDPOINT, ENDPOINT_VARIABLE, default_endpoint, endpoints, session_config
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--config", default=None, help=f"application configuration (default: ./{DEFAULT_FILE})")
     parser.add_argument("--name", help="the cell's name (default: the configuration's application.name)")
     parser.add_argument("--listen", action="append", metavar="ENDPOINT",
-                        help=f"zenoh endpoint to listen on, repeatable (default: {DEFAULT_ENDPOINT}, "
-                             "or the zenoh configuration's)")
+                        help=f"zenoh endpoint to listen on, repeatable (default: ${ENDPOINT_VARIABLE}, else "
+                             f"{DEFAULT_ENDPOINT}, or the zenoh configuration's)")
     parser.add_argument("--zenoh-config", metavar="FILE", help="zenoh's own configuration file (JSON5): "
                         "authentication, TLS, endpoints; keys it leaves unset stay loopback-only")
     parser.add_argument("--blackboard", metavar="PATH", help="this cell's blackboard file (overrides "
@@ -95,7 +95,7 @@ def handler(manager: Any, args: argparse.Namespace) -> int:
     config = _config(args)
     app = Application(config, manager=manager)
     name = args.name or app.config.name
-    listen = args.listen if args.listen else (None if args.zenoh_config else [DEFAULT_ENDPOINT])
+    listen = args.listen if args.listen else (None if args.zenoh_config else [default_endpoint()])
     zconfig = session_config(listen=listen, file=args.zenoh_config)
     stop = threading.Event()
     for sig in (signal.SIGTERM, signal.SIGINT):

@@ -10,6 +10,7 @@ get repac's safe values; keys it sets are kept.
 from __future__ import annotations
 
 import json
+import os
 import re
 from collections.abc import Sequence
 from pathlib import Path
@@ -19,6 +20,9 @@ import zenoh
 from .errors import RemoteError
 
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
+#: The environment variable that replaces :data:`DEFAULT_ENDPOINT` for ``repac serve``, ``repac remote``
+#: and :func:`repac_zenoh.connect` (a port of one's own when 7447 is taken, a second user on the machine).
+ENDPOINT_VARIABLE = "REPAC_ZENOH_ENDPOINT"
 #: zenoh's protocols addressed by HOST:PORT (unix sockets and others are passed to zenoh unchecked).
 IP_PROTOCOLS = ("tcp", "udp", "tls", "quic", "ws")
 _HOST_PORT = re.compile(r"(\[[0-9A-Fa-f:.]+\]|[^:/\[\]?#]+):(\d{1,5})")
@@ -49,6 +53,15 @@ def session_config(*, listen: Sequence[str] | None = None, connect: Sequence[str
         _default(config, unset, "connect/exit_on_failure", True)
         _default(config, unset, "connect/timeout_ms", int(open_timeout * 1000))
     return config
+
+
+def default_endpoint() -> str:
+    """``$REPAC_ZENOH_ENDPOINT`` if set (checked), else :data:`DEFAULT_ENDPOINT`."""
+    endpoint = os.environ.get(ENDPOINT_VARIABLE, "").strip()
+    if not endpoint:
+        return DEFAULT_ENDPOINT
+    check_endpoint(endpoint, ENDPOINT_VARIABLE)
+    return endpoint
 
 
 def check_endpoint(endpoint: str, option: str) -> None:

@@ -102,3 +102,16 @@ def test_serving_on_a_port_in_use_says_so(tmp_path):
     assert done.returncode == 2, done.stderr
     assert f"cannot listen on {endpoint}: the port is already in use" in done.stderr, done.stderr
     assert "credentials" not in done.stderr and "serving on" not in done.stdout
+
+
+def test_repac_zenoh_endpoint_replaces_the_default_endpoint(cell):
+    """``$REPAC_ZENOH_ENDPOINT``: the cell's own port for every command, no --connect (the tutorial's way)."""
+    import os
+
+    env = {**os.environ, "REPAC_ZENOH_ENDPOINT": cell.endpoint}
+    status = subprocess.run([REPAC, "remote", cell.name, "skills"], capture_output=True, text=True, timeout=120,
+                            env=env)
+    assert status.returncode == 0 and "log" in status.stdout, status.stderr
+    env["REPAC_ZENOH_ENDPOINT"] = "tcp/127.0.0.1"
+    bad = subprocess.run([REPAC, "remote", cell.name, "skills"], capture_output=True, text=True, timeout=120, env=env)
+    assert bad.returncode == 2 and "REPAC_ZENOH_ENDPOINT 'tcp/127.0.0.1': expected HOST:PORT" in bad.stderr
