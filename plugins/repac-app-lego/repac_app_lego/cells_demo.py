@@ -214,7 +214,7 @@ def handler(manager: Any, args: argparse.Namespace) -> int:
     """``repac demo --cells N``: exit 0 when the mission is achieved and every cell's check passes.
 
     The cells' folder (configurations, blackboards, plans, in the temporary folder) is removed at
-    the end of a passing run unless ``--keep``; a failing run keeps it for a look, and says so."""
+    the end (passed or interrupted) unless ``--keep``; a failing run keeps it for a look, and says so."""
     problem = check_options(args)
     if problem:
         print(f"repac demo: {problem}", file=sys.stderr)
@@ -236,7 +236,7 @@ def handler(manager: Any, args: argparse.Namespace) -> int:
         return code
     finally:
         signal.signal(signal.SIGTERM, previous)
-        _tidy(folder, keep=args.keep or code != 0)
+        _tidy(folder, keep=args.keep or code in (1, 2))  # a failure's files help; an interrupt's do not
 
 
 def _run(manager: Any, args: argparse.Namespace, folder: Path) -> int:

@@ -88,6 +88,8 @@ def test_an_interrupted_demo_stops_every_cell_process(tmp_path, signum):
     assert code == 128 + signum, "".join(lines) + err
     assert f"{signal.Signals(signum).name}: every cell process stopped" in err
     assert all(_gone(pid) for pid in pids)
+    folder = re.search(r"files in (\S+)\)", "".join(lines)).group(1)
+    assert not os.path.exists(folder), folder
 
 
 @pytest.mark.parametrize(("option", "message"), [
