@@ -33,7 +33,7 @@ from repac_core.plan import ActionPlan, load_plan
 from repac_core.task import Progress, TaskStatus
 
 from .data import find_data_folder
-from .viewing import VIEW_FPS, Viewing, add_watch_options, finish, pace, watch  # noqa: F401 - demo's names before viewing.py
+from .viewing import VIEW_FPS, Viewing, add_watch_options, finish, pace, replay_problem, watch  # noqa: F401 - demo's names before viewing.py
 
 if TYPE_CHECKING:  # the plan generator imports MuJoCo's maths: loaded when a stage-1 run starts
     from . import products
@@ -161,8 +161,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--state", metavar="PATH",
                         help="blackboard file (SQLite) of stage 2 to continue (or of stage 3 with --stage 3); "
                              "default: stage 2 starts a new ./repac-state.sqlite, stage 3 a new "
-                             "./repac-stage3.sqlite")
-    parser.add_argument("--fresh", action="store_true", help="stage 2: start the --state file afresh")
+                             "./repac-stage3.sqlite (stage 3 always starts a new board; neither replaces a "
+                             "file that is not a blackboard, nor a board a crash left unfinished)")
+    parser.add_argument("--fresh", action="store_true",
+                        help="stage 2 or 3: start the --state board afresh, even one a crash left unfinished "
+                             "(a file that is not a blackboard is never deleted)")
     parser.add_argument("--resume", action="store_true",
                         help="with --stage 2 or 3: go on with the run a crash left unfinished in --state "
                              "(default file of the stage), from the execution record there")
@@ -207,6 +210,10 @@ def _run_stages(manager: Any, args: argparse.Namespace, guard: Any) -> int:
         return 2
     if args.pace is not None and not args.pace > 0:
         print(f"repac demo: --pace must be a positive factor of real time, got {args.pace:g}", file=sys.stderr)
+        return 2
+    problem = replay_problem(args.replay) if args.replay else None
+    if problem:
+        print(f"repac demo: {problem} (nothing ran)", file=sys.stderr)
         return 2
     status: dict[int, int] = {}
     for number in stages:
@@ -259,7 +266,7 @@ def _stage2(manager: Any, args: argparse.Namespace) -> int:
 
     state = args.state if args.stage == 2 or args.state else None
     resume = args.resume and args.stage == 2
-    options = argparse.Namespace(state=state or DEFAULT_STATE, fresh=args.fresh or (state is None and not resume),
+    options = argparse.Namespace(state=state or DEFAULT_STATE, fresh=args.fresh, start_over=state is None,
                                  product=args.product if args.stage == 2 else None, data_dir=args.data_dir,
                                  view=args.view, replay=args.replay, pace=args.pace, resume=resume, trace=args.trace)
     return run_stage2(manager, options)

@@ -29,4 +29,5 @@ def add_stage3_run_options(parser: argparse.ArgumentParser | argparse._ArgumentG
     parser.add_argument("--attempts", type=int, default=d["attempts"],
                         help=f"plan-and-run attempts of the mission (default {d['attempts']})")
     parser.add_argument("--plans", metavar="DIR", default=d["plans"],
-                        help="where the PDDL files are written (default a new temp folder)")
+                        help="where the PDDL files are written and kept (default: a temp folder, removed "
+                             "when the run ends)")

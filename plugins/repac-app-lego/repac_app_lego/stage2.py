@@ -43,6 +43,7 @@ from . import stage2_products as product_data
 from .checks import check_plans
 from .seeding import add_objects, missing_objects
 from .stage2_products import GRIPPER, Stage2Data, load_data
+from .state_files import start_state
 from .viewing import add_watch_options, finish, watch
 
 ROBOT_NAME = "mujoco_cell"
@@ -318,16 +319,18 @@ def run_stage2(manager: Any, args: argparse.Namespace) -> int:
         print(f"stage 2: {error}", file=sys.stderr)
         return 2
     resume = bool(getattr(args, "resume", False))
-    if resume and getattr(args, "fresh", False):
-        print("stage 2: --resume goes on with the run a crash left unfinished in --state; --fresh would "
-              "delete it: give one of them", file=sys.stderr)
+    known = data.product_names()
+    unknown = [n for n in getattr(args, "product", None) or () if n not in known]
+    if unknown:
+        print(f"stage 2: unknown product {', '.join(map(repr, unknown))} (stage2/products.yaml: "
+              f"{', '.join(known)}); nothing was changed", file=sys.stderr)
         return 2
-    if resume and not state.exists():
-        print(f"stage 2: --resume: {state}: no such blackboard file: nothing to resume", file=sys.stderr)
-        return 1
-    if getattr(args, "fresh", False):
-        remove_state(state)
-    continuing = state.exists()
+    try:
+        said = start_state(state, resume=resume, fresh=bool(getattr(args, "fresh", False)),
+                           start_over=bool(getattr(args, "start_over", False)))
+    except RepacError as error:
+        print(f"stage 2: {error}", file=sys.stderr)
+        return 2
     try:
         app, cell = make_application(manager, state, data)
     except RepacError as error:  # no cell plugin, an unusable blackboard file, ...
@@ -348,12 +351,12 @@ def run_stage2(manager: Any, args: argparse.Namespace) -> int:
             stage.prepare(plans)
         except RepacError as error:
             print(f"stage 2: {error}\n(nothing moved; the blackboard {state} is unchanged)", file=sys.stderr)
-            return 1
+            return 2
         restored = stage.restore_scene()
         viewing = watch(cell, args, out)  # after the restore: the replay starts from the scene the run starts in
         left = sum(stage.storage_left().values())
         out(f"stage 2 on the simulated LEGO cell: {', '.join(names)}")
-        out(f"blackboard {state}: {'continued' if continuing else 'new, seeded from the layout'}; "
+        out(f"blackboard {state}: {said}; "
             f"{restored} bricks put where it says, {left} in the storage")
         earlier = stage.restored_errors()
         if earlier:
@@ -414,7 +417,7 @@ def _resumed(stage: Stage2, state: Path, names: list[str]) -> int:
             stage.prepare(others)
     except RepacError as error:
         print(f"stage 2: {error}\n(nothing moved; the blackboard {state} is unchanged)", file=sys.stderr)
-        return 1
+        return 2
     stage.out(f"stage 2 on the simulated LEGO cell, resumed: {', '.join([plan.name] + [p.name for p in others])}")
     stage.out(point.note)
     stage.out(restored)

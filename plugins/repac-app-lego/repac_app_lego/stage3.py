@@ -26,6 +26,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import shutil
 import sys
 import tempfile
 import time
@@ -44,8 +45,9 @@ from repac_skills_lego.geometry import centre_on
 from repac_skills_lego.stock import SUBTYPES
 
 from .options import STAGE3_DEFAULTS, add_stage3_run_options
-from .stage2 import ROBOT_NAME, SETTLE, remove_state
+from .stage2 import ROBOT_NAME, SETTLE
 from .stage2_products import GRIPPER, Stage2Data, load_data
+from .state_files import start_state
 from .viewing import add_watch_options, finish, watch
 
 DEFAULT_STATE = "repac-stage3.sqlite"
@@ -314,7 +316,8 @@ def _resuming_mission(app: Application, survey: Any, out: Callable[[str], None])
         out(f"the survey (task {last.id}) was done, the mission had not started: {restore_world(app.robot, point)}")
         raise _MissionAfresh
     if last is None or not last.unfinished:
-        raise ResumeError(f"{app.config.source}: no unfinished task in the record: nothing to resume")
+        raise ResumeError(f"{app.record.path if app.record else 'the blackboard'}: no unfinished task in the "
+                          "record: nothing to resume")
     return last.source != plan_source(survey.source)
 
 
@@ -384,6 +387,38 @@ def _mission(app: Application, files: dict[str, Path], out: Callable[[str], None
     return report
 
 
+def check_options(manager: Any, option: dict[str, Any]) -> None:
+    """Refuse bad stage-3 options before anything moves, naming the option."""
+    for name, least in (("seed", 0), ("filled", 0), ("extra", 0), ("attempts", 1)):
+        if int(option[name]) < least:
+            raise Stage3Error(f"--{name} must be at least {least}, got {option[name]}")
+    if not float(option["timeout"]) > 0:
+        raise Stage3Error(f"--timeout must be a positive number of seconds, got {option['timeout']}")
+    backend = option["backend"] or STAGE3_DEFAULTS["backend"]
+    known = sorted(getattr(manager, "planners", {}) or ())
+    if known and backend not in known:
+        raise Stage3Error(f"--backend {backend!r}: no such planner backend (installed: {', '.join(known)})")
+    plans = Path(option["plans"]) if option["plans"] else None
+    if plans is not None and (plans.exists() and not plans.is_dir() or not plans.parent.is_dir()):
+        why = "is not a folder" if plans.exists() else f"its folder {plans.parent} does not exist"
+        raise Stage3Error(f"--plans {plans}: {why} (the PDDL files go into an existing folder or a new one in one)")
+
+
+def _check_unfinished(state: Path) -> None:
+    """``--resume``: refuse before the header when the record has no unfinished task to go on with."""
+    from repac_core.record import check_file, read_tasks
+
+    if not state.exists():
+        return  # start_state says so
+    tasks = read_tasks(state) if check_file(state, board=True) is not None else []
+    if not tasks:
+        raise Stage3Error(f"--resume: {state}: no recorded task: nothing to resume")
+    last = tasks[-1]
+    if not last.unfinished and not (last.status == "done" and last.plan == "survey"):
+        raise Stage3Error(f"--resume: {state}: the last task (task {last.id}, plan {last.plan!r}) ended {last.status}: "
+                          "nothing to resume (run it without --resume)")
+
+
 def run_stage3(manager: Any, args: argparse.Namespace,
                before_mission: Callable[[Application], None] | None = None) -> int:
     """The stage-3 demo; returns the exit status (0: every slot filled with a brick of its type)."""
@@ -394,25 +429,38 @@ def run_stage3(manager: Any, args: argparse.Namespace,
     try:
         data = load_data(getattr(args, "data_dir", None))
         resume = bool(getattr(args, "resume", False))
-        if resume and not state.exists():
-            raise Stage3Error(f"--resume: {state}: no such blackboard file: nothing to resume")
-        if not resume:
-            remove_state(state)  # the scene is new every run: so is what the robot knows of it
+        check_options(manager, option)
+        # the scene is new every run: so is what the robot knows of it (never a crashed task's board silently)
+        said = start_state(state, resume=resume, fresh=bool(getattr(args, "fresh", False)), start_over=True)
+        if resume:
+            _check_unfinished(state)
+        workdir = option["plans"] or tempfile.mkdtemp(prefix="repac-stage3-plans-")
         cell = manager.make_robot(ROBOT_NAME, {"data_dir": str(data.folder)})
         scene = set_up_scene(cell, data, seed, filled, extra)
         app = make_application(manager, cell, data, state, backend=option["backend"] or STAGE3_DEFAULTS["backend"],
                                timeout=float(option["timeout"]), attempts=int(option["attempts"]),
-                               workdir=option["plans"])
+                               workdir=workdir)
     except (RepacError, FileNotFoundError, ValueError) as error:
         print(f"stage 3: {error}", file=sys.stderr)
+        if not option["plans"] and "workdir" in locals():
+            shutil.rmtree(workdir, ignore_errors=True)
         return 2
+    try:
+        return _run_on(app, cell, data, scene, state, args, out, before_mission, resume, seed, said)
+    finally:
+        if not option["plans"]:
+            shutil.rmtree(workdir, ignore_errors=True)  # a temp folder this run made (--plans DIR keeps them)
+
+
+def _run_on(app: Application, cell: Any, data: Stage2Data, scene: Scene, state: Path, args: argparse.Namespace,
+            out: Callable[[str], None], before_mission: Any, resume: bool, seed: int, said: str) -> int:
     try:
         board = app.services["blackboard"].board
         if not resume:
             seed_board(board, data, scene.stored(cell))
         out(f"stage 3 on the simulated LEGO cell (seed {seed}): {len(scene.dropped)} brick(s) dropped into the "
             f"working area, {len(scene.prefilled)} of {scene.slots} storage slots filled; "
-            f"blackboard {state} ({'resumed: the world comes back from its checkpoint' if resume else 'new'})")
+            f"blackboard {state} ({'resumed: the world comes back from its checkpoint' if resume else said})")
         viewing = watch(cell, args, out)
         ran = False
         try:
@@ -442,6 +490,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help=f"blackboard file (SQLite; default ./{DEFAULT_STATE}, made afresh every run)")
     parser.add_argument("--resume", action="store_true",
                         help="go on with the run a crash left unfinished in --state (same --seed, --filled, --extra)")
+    parser.add_argument("--fresh", action="store_true",
+                        help="start over even if a crash left a task unfinished in --state (deletes that board)")
     add_stage3_run_options(parser)
     add_watch_options(parser)
     parser.add_argument("--data-dir", help="the cell's data folder (default: $REPAC_LEGO_DATA, else the copy of "

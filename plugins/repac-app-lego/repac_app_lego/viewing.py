@@ -9,6 +9,7 @@ viewer inlined, no network URL: the page opens offline).
 
 from __future__ import annotations
 
+import os
 import re
 from pathlib import Path
 from typing import Any
@@ -85,6 +86,21 @@ def add_watch_options(parser: Any, several: bool = False) -> None:
     parser.add_argument("--pace", type=float, metavar="FACTOR", default=None,
                         help="run at FACTOR x real time (default: as fast as the simulation runs, "
                              "or real time with --view)")
+
+
+def replay_problem(path: str | Path) -> str | None:
+    """Why the replay cannot be written to ``path`` (checked before anything moves), or None."""
+    target = Path(path)
+    folder = target.parent
+    if target.is_dir():
+        return f"--replay {path}: is a folder; give the HTML file to write"
+    if not folder.is_dir():
+        return f"--replay {path}: folder {folder} does not exist"
+    if not os.access(folder, os.W_OK | os.X_OK):
+        return f"--replay {path}: folder {folder} is not writable"
+    if target.exists() and not os.access(target, os.W_OK):
+        return f"--replay {path}: the file is not writable"
+    return None
 
 
 def watch(cell: Any, args: Any, out: Any = print) -> Viewing | None:
