@@ -351,7 +351,7 @@ def run_stage2(manager: Any, args: argparse.Namespace) -> int:
             stage.prepare(plans)
         except RepacError as error:
             print(f"stage 2: {error}\n(nothing moved; the blackboard {state} is unchanged)", file=sys.stderr)
-            return 2
+            return 1
         restored = stage.restore_scene()
         viewing = watch(cell, args, out)  # after the restore: the replay starts from the scene the run starts in
         left = sum(stage.storage_left().values())

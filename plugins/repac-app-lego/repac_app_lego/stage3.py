@@ -448,8 +448,9 @@ def run_stage3(manager: Any, args: argparse.Namespace,
     try:
         return _run_on(app, cell, data, scene, state, args, out, before_mission, resume, seed, said)
     finally:
-        if not option["plans"]:
-            shutil.rmtree(workdir, ignore_errors=True)  # a temp folder this run made (--plans DIR keeps them)
+        if not option["plans"]:  # a temp folder this run made: gone with the run (--plans DIR keeps the files)
+            shutil.rmtree(workdir, ignore_errors=True)
+            out(f"(the PDDL files were in the temp folder {workdir}, removed; keep them with --plans DIR)")
 
 
 def _run_on(app: Application, cell: Any, data: Stage2Data, scene: Scene, state: Path, args: argparse.Namespace,

@@ -141,7 +141,7 @@ def test_the_stage2_run_refuses_products_it_cannot_build(manager, state, capsys)
     assert run_stage2(manager, args) == 1
     assert "named twice" in capsys.readouterr().err
     args.product = ["gazebo"]
-    assert run_stage2(manager, args) == 1
+    assert run_stage2(manager, args) == 2  # bad input: refused before the blackboard is opened
     assert "unknown product 'gazebo'" in capsys.readouterr().err
     assert Blackboard.load(state).to_json() == saved
 

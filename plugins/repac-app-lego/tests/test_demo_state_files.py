@@ -3,6 +3,7 @@ and bad options are refused (exit 2) before anything moves."""
 
 from __future__ import annotations
 
+import tempfile
 import types
 from pathlib import Path
 
@@ -69,7 +70,7 @@ def test_replay_into_a_missing_folder_or_onto_a_folder_is_refused_before_anythin
     (["--backend", "fd"], ["--backend 'fd'", "fast_downward"]),
     (["--attempts", "0"], ["--attempts", "at least 1"]),
     (["--seed", "-1"], ["--seed", "at least 0"]),
-    (["--plans", "/nonexistent-repac/dir"], ["--plans", "does not exist"]),
+    (["--plans", "nowhere/dir"], ["--plans", "does not exist"]),
 ])
 def test_stage3_options_are_checked_before_anything_moves(here, capsys, option, words) -> None:
     assert repac_main(["demo", "--stage", "3", *option, "--data-dir", str(DATA)]) == 2
@@ -77,7 +78,7 @@ def test_stage3_options_are_checked_before_anything_moves(here, capsys, option, 
     assert all(w in captured.err for w in words), captured.err
     assert "stage 3 on the simulated" not in captured.out
     assert not (here / "repac-stage3.sqlite").exists()
-    assert not Path("/nonexistent-repac").exists()
+    assert not (here / "nowhere").exists()
 
 
 def test_stage3_resume_with_nothing_unfinished_says_so_before_its_header(here, capsys) -> None:
@@ -93,3 +94,14 @@ def test_bad_stage2_input_exits_2(here, capsys) -> None:
     assert "nothing to resume" in capsys.readouterr().err
     assert repac_main(["demo", "--stage", "2", "--product", "crss", "--data-dir", str(DATA)]) == 2
     assert "unknown product 'crss'" in capsys.readouterr().err
+
+
+def test_stage3_removes_the_temp_folder_it_made_for_the_pddl_files(here, capsys, monkeypatch) -> None:
+    temp = here / "tmp"
+    temp.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(temp))
+    code = repac_main(["demo", "--stage", "3", "--seed", "3", "--filled", "6", "--data-dir", str(DATA)])
+    out = capsys.readouterr().out
+    assert code == 0, out
+    assert "PDDL problem written to" in out and "removed; keep them with --plans DIR" in out
+    assert list(temp.iterdir()) == []
