@@ -102,7 +102,7 @@ KEYS: tuple[Key, ...] = (
     Key("components.planner.backend", "str", "fast_downward", "the planner backend (a registered planner)"),
     Key("components.planner.timeout", "float", 60.0, "seconds the backend may search"),
     Key("components.planner.workdir", "str", None, "where the PDDL problem files are written "
-        "(default: a temporary folder)"),
+        "(default: a temporary folder, removed when the application closes)"),
     Key("components.planner.refresh", "str", None, "a plan run to look at the world again before "
         "replanning", True),
     Key("components.planner.attempts", "int", 3, "how often a mission is planned before it is given up"),

@@ -13,6 +13,7 @@ reachability, :mod:`repac_core.reachability`) what is left.
 from __future__ import annotations
 
 import re
+import shutil
 import tempfile
 import time
 from collections.abc import Callable, Mapping
@@ -63,6 +64,7 @@ class TaskPlanner:
         self.kb, self.backends, self.describe = kb, backends, describe
         self.default_backend, self.timeout = backend, timeout
         self.workdir = Path(workdir) if workdir else Path(tempfile.mkdtemp(prefix="repac-plan-"))
+        self._temporary = not workdir  # made here: removed by close (a named folder is kept)
         self.workdir.mkdir(parents=True, exist_ok=True)
         self.options = options or {}
         #: action name -> the skill that carries it out (every action of the domain, checked)
@@ -73,6 +75,12 @@ class TaskPlanner:
         self.refresh: str | None = None
         #: How often a mission is planned and run before the runner gives up.
         self.attempts = 3
+
+    def close(self) -> None:
+        """Remove the work folder if it is the temp folder this planner made (the application closes
+        its services): temp folders do not pile up; a configured ``workdir`` keeps its files."""
+        if self._temporary:
+            shutil.rmtree(self.workdir, ignore_errors=True)
 
     def load_mission(self, path: str | Path) -> Mission:
         return load_mission(path, self.kb.domain, self.kb.known_objects())

@@ -367,3 +367,16 @@ def test_the_diagnosis_handles_negated_goal_literals(tmp_path):
                                           r"can make \(not \(fits brick_0 slot_0\)\) true"):
         planner.plan(static, "fast_downward")
     app.close()
+
+
+def test_the_temp_work_folder_the_planner_made_is_removed_when_the_application_closes(tmp_path, monkeypatch):
+    import tempfile
+
+    temp = tmp_path / "tmp"
+    temp.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(temp))
+    app, _ = _app(tmp_path, workdir="")  # no workdir configured: a temp folder
+    result = app.planner.plan(app.planner.parse_mission(REFILL))
+    assert result.problem_file.parent.parent == temp and result.problem_file.is_file()
+    app.close()
+    assert list(temp.iterdir()) == []
