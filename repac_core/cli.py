@@ -318,11 +318,13 @@ def _narrowing(pairs: list[str]) -> dict[str, dict[str, str]]:
 
 def _domain_generate(manager: SkillsManager, args: argparse.Namespace) -> int:
     from .domain_tools import generate_domain
+    from .output_file import check_output, write_output
 
+    check_output(args.output, [args.config])
     text = generate_domain((manager.describe(n) for n in manager.skills), args.name,
                            subtypes=_subtypes(args), narrow=_narrowing(args.narrow), actions=_action_table(args))
     if args.output:
-        Path(args.output).write_text(text, encoding="utf-8")
+        write_output(args.output, text)
         print(f"wrote {args.output}")
     else:
         print(text, end="")

@@ -51,9 +51,11 @@ def add_plan_command(commands: Any) -> None:
 
 
 def run_plan_command(manager: Any, args: argparse.Namespace) -> int:
+    from .output_file import check_output
     from .validate import validate_files
 
     try:
+        check_output(args.output, [args.domain, args.problem, args.validate])
         if args.validate:
             return _report(validate_files(args.validate, args.domain, args.problem))
         return _plan(manager, args)
@@ -71,6 +73,7 @@ def _report(verdict: Verdict) -> int:
 
 
 def _plan(manager: Any, args: argparse.Namespace) -> int:
+    from .output_file import write_output
     from .pddl import read_task
     from .validate import parse_plan, validate
 
@@ -97,7 +100,7 @@ def _plan(manager: Any, args: argparse.Namespace) -> int:
               file=sys.stderr)
         return FAILED
     if args.output:
-        Path(args.output).write_text(text, encoding="utf-8")
+        write_output(args.output, text)
         print(f"wrote {args.output}: {verdict.steps} step(s) by {backend.name}")
     else:
         print(text, end="")

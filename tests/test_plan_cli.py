@@ -171,3 +171,21 @@ def test_a_planner_process_that_crashes_exits_3_with_its_own_message(manager, ca
     code, _, err = repac(manager, capsys, *_files("gripper"), "--backend", "crashing")
     assert code == 3 and err.startswith(
         "repac plan: the planner crashed: planner 'pyperplan' crashed (killed by signal 11)")
+
+
+@pytest.mark.parametrize("command", ["plan", "domain"])
+def test_an_output_that_is_an_input_a_folder_or_in_no_folder_is_refused_before_anything_is_written(
+        capsys, tmp_path, command) -> None:
+    source, problem = _files("blocksworld")
+    domain = tmp_path / "domain.pddl"
+    domain.write_text(source.read_text())
+    front = ["plan", str(domain), str(problem)] if command == "plan" else ["domain", "generate"]
+    bad = [(tmp_path / "missing" / "x.plan", "does not exist"), (tmp_path, "is a folder")]
+    if command == "plan":  # its own input, spelt another way
+        bad.append((tmp_path / "." / "domain.pddl", "one of the command's inputs"))
+    for output, reason in bad:
+        assert main([*front, "-o", str(output)]) == 2
+        out, err = capsys.readouterr()
+        assert err.count("\n") == 1 and str(output) in err and reason in err and "Traceback" not in err
+        assert "wrote" not in out
+    assert domain.read_text() == source.read_text()  # nothing stored is lost
