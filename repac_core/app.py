@@ -117,16 +117,15 @@ class Application:
     def check_reach(self, plan: ActionPlan) -> ActionPlan:
         """``plan`` if the robot can reach each of its literal poses (or cannot tell), else a
         :class:`PlanError` listing every step it refuses (:func:`repac_core.plan_check.check_plan`)."""
+        from .plan_check import check_plan
         from .robot import ReachQuery
 
-        if not isinstance(self.robot, ReachQuery):
-            return plan
-        from .plan_check import check_plan
-
-        problems, _ = check_plan(plan, self.manager.skill_class, self.robot)
+        robot = self.robot if isinstance(self.robot, ReachQuery) else None  # the groups need no robot
+        problems, _ = check_plan(plan, self.manager.skill_class, robot)
         if problems:
-            name = getattr(getattr(self.robot, "info", None), "name", "?")
-            raise PlanError(plan.source, [f"{p} (robot {name!r}; nothing moved)" for p in problems])
+            name = getattr(getattr(robot, "info", None), "name", None)
+            asked = "nothing moved" if name is None else f"robot {name!r}; nothing moved"
+            raise PlanError(plan.source, [f"{p} ({asked})" for p in problems])
         return plan
 
     @property

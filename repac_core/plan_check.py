@@ -11,6 +11,9 @@ skill class declares as a classmethod::
 It gets the step's literal parameters only (a ``$step.result`` reference is known at
 run time, and is checked then, when the skill plans its motion) and must not move
 the robot. A skill without the classmethod has nothing to check here.
+
+What needs no robot is checked even without one: a skill class's ``exactly_one_of``
+groups (a step must give exactly one parameter of each group, a literal or a reference).
 """
 
 from __future__ import annotations
@@ -49,10 +52,26 @@ def check_plan(plan: ActionPlan, skill_class: Any, robot: Any) -> tuple[list[Ste
     problems: list[StepProblem] = []
     checked = 0
     for index, step in enumerate(plan.steps, start=1):
-        check = getattr(skill_class(step.skill), "check_parameters", None)
+        cls = skill_class(step.skill)
+        for parameter, reason in group_problems(getattr(cls, "exactly_one_of", ()), step.parameters):
+            problems.append(StepProblem(index, step.id, step.skill, parameter, reason))
+        check = getattr(cls, "check_parameters", None)
         if check is None or robot is None:
             continue
         checked += 1
         for parameter, reason in check(literal_parameters(step.parameters), robot):
             problems.append(StepProblem(index, step.id, step.skill, parameter, reason))
     return problems, checked
+
+
+
+def group_problems(groups: Any, parameters: Mapping[str, Any]) -> list[tuple[str, str]]:
+    """(parameters, reason) for each ``exactly_one_of`` group the step gives none or several of."""
+    found = []
+    for group in groups:
+        given = [name for name in group if parameters.get(name) is not None]
+        if len(given) != 1:
+            names = " and ".join(repr(n) for n in group)
+            reason = f"gives {' and '.join(given)}" if given else "gives neither"
+            found.append(("/".join(group), f"needs exactly one of {names} ({reason})"))
+    return found

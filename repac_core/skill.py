@@ -64,6 +64,10 @@ class Skill:
     #: may override it; :mod:`repac_core.limits` says how limits combine.
     time_limits: ClassVar[Mapping[str, float | None]] = {}
     _time_limits: ClassVar[Limits] = {}
+    #: Groups of optional parameters of which a step must give exactly one
+    #: (``(("pose", "offset"),)``): checked when a plan is loaded or checked
+    #: (:mod:`repac_core.plan_check`), with no robot, before anything runs.
+    exactly_one_of: ClassVar[tuple[tuple[str, ...], ...]] = ()
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)

@@ -125,6 +125,7 @@ class MoveLinear(_Move):
         results=(_REACHED,),
         capabilities=frozenset({"cartesian_motion"}),
     )
+    exactly_one_of = (("pose", "offset"),)  # refused when the plan is loaded or checked
 
     def plan_motion(self) -> Motion:
         pose, offset = self.parameters["pose"], self.parameters["offset"]

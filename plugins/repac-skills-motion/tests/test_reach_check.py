@@ -125,3 +125,18 @@ def test_plan_validation_refuses_an_unreachable_pose_before_anything_moves(manag
     assert "step 3 ('go2', skill 'move_linear'): parameter 'pose': pose (1.5, 0.0, 1.0) unreachable" \
         in captured.err and "nothing moved" in captured.err, captured.err
     assert "[1/4]" not in captured.out  # no step ran
+
+
+@pytest.mark.parametrize("mode", ["--check", "--dry-run", None])
+def test_a_move_linear_with_neither_pose_nor_offset_is_refused_before_anything_runs(tmp_path, capsys, monkeypatch,
+                                                                                     mode) -> None:
+    """``exactly_one_of`` needs no robot: ``--check``, ``--dry-run`` and a plain run (its load) refuse the step."""
+    plan = tmp_path / "plan.yaml"
+    plan.write_text(yaml.safe_dump({"name": "line", "steps": [
+        {"id": "line", "skill": "move_linear", "parameters": {"velocity": 0.5}}]}))
+    monkeypatch.delenv("REPAC_CONFIG", raising=False)
+    monkeypatch.chdir(tmp_path)  # no repac.toml: no robot to ask
+    assert repac_main(["run", str(plan), *([mode] if mode else [])]) == (2 if mode is None else 1)
+    err = capsys.readouterr().err
+    assert "step 1 ('line', skill 'move_linear'): parameter 'pose/offset': needs exactly one of 'pose' and " \
+           "'offset' (gives neither)" in err, err
