@@ -141,6 +141,8 @@ def _run_plan(manager: SkillsManager, args: argparse.Namespace) -> int:
     from .task import TaskStatus
 
     config = load_config(args.config) if args.config else None
+    if args.dry_run:
+        _board_file_exists(config)
     app = Application.from_file(None, manager=manager) if config is None else Application(config, manager=manager)
     try:
         # --check and --dry-run list the reach problems themselves, so the load does not refuse them
@@ -164,6 +166,18 @@ def _run_plan(manager: SkillsManager, args: argparse.Namespace) -> int:
         return 0
     print(f"plan {plan.name!r} {task.status}: {task.failure}", file=sys.stderr)
     return 1
+
+
+def _board_file_exists(config: Any) -> None:
+    """A dry run reads the blackboard file and writes nothing: opening a missing one would create it
+    (empty, with its lock), so a missing file is refused before the application starts."""
+    if config is None or config.stage < 2:
+        return
+    table = config.components.get("blackboard")
+    path = table.get("path", "repac-state.sqlite") if isinstance(table, dict) else None
+    if isinstance(path, str) and path != ":memory:" and not Path(path).exists():
+        raise RepacError(f"no blackboard file {path} (the dry run reads it; run the application once or "
+                         "seed the board first, or set components.blackboard.path)")
 
 
 def _check_plan(app: Application, plan: Any) -> int:
@@ -228,6 +242,11 @@ def _run_mission(manager: SkillsManager, args: argparse.Namespace) -> int:
     from .app import Application
     from .backend import PlannerCrash, PlanningFailure  # stage 3 only
 
+    if args.dry_run:
+        from .config import DEFAULT_FILE, load_config
+
+        source = args.config or (DEFAULT_FILE if Path(DEFAULT_FILE).exists() else None)
+        _board_file_exists(load_config(source) if source else None)
     app = Application.from_file(args.config, manager=manager)
     try:
         planner = app.planner

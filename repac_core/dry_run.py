@@ -77,6 +77,7 @@ class DryRun:
     changed: dict[str, dict[str, tuple[Any, Any]]] = field(default_factory=dict)  # id -> param -> (was, is)
     added: list[str] = field(default_factory=list)  # KB atoms
     removed: list[str] = field(default_factory=list)
+    total: int = 0  # the plan's length (``steps`` stops at a refusal); 0: len(steps)
 
     @property
     def refusal(self) -> StepOutcome | None:
@@ -93,7 +94,7 @@ class DryRun:
         refusal = self.refusal
         if refusal is not None:
             out.append(f"{self.source}: {refusal}")
-            out.append(f"plan {self.plan!r}: step {refusal.index} of {len(self.steps)} cannot go ahead; "
+            out.append(f"plan {self.plan!r}: step {refusal.index} of {self.total or len(self.steps)} cannot go ahead; "
                        "nothing moved, nothing written")
             return out
         applied = sum(s.status == APPLIED for s in self.steps)
@@ -180,7 +181,7 @@ class SymbolicWorld:
                 changed[object_id] = diff
         return DryRun(plan.name, plan.source, outcomes, self.kb is not None, changed,
                       sorted(_atom(a) for a in atoms_now - atoms_was),
-                      sorted(_atom(a) for a in atoms_was - atoms_now))
+                      sorted(_atom(a) for a in atoms_was - atoms_now), total=len(plan.steps))
 
     def try_step(self, index: int, step_id: str, cls: type, parameters: dict[str, Any]) -> StepOutcome:
         """One step on the copy: its results worked out, objects, preconditions, effects."""

@@ -104,6 +104,23 @@ def test_the_first_refused_step_is_named_with_what_is_the_case_instead(world, ma
     assert _saved(world) == before
 
 
+def test_the_refusal_counts_the_plans_steps_not_those_tried(world, manager, capsys):
+    plan = _plan(world, _place(world), _pick(world), _place(world, "again"))
+    assert main(["run", plan, "--dry-run", "--config", str(world.config)], manager) == 1
+    assert "plan 'kit': step 1 of 3 cannot go ahead" in capsys.readouterr().err
+
+
+def test_a_dry_run_creates_no_blackboard_file(world, manager, capsys):
+    for path in world.tmp.glob("kitting.sqlite*"):  # the board and its lock: an empty folder
+        path.unlink()
+    plan = _plan(world, _pick(world))
+    assert main(["run", plan, "--dry-run", "--config", str(world.config)], manager) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"repac: error: no blackboard file {world.state} (the dry run reads it") and \
+        err.count("\n") == 1, err
+    assert sorted(p.name for p in world.tmp.iterdir()) == ["plan.yaml", "repac.toml"]
+
+
 def test_the_report_as_json(world, manager, capsys):
     plan = _plan(world, _place(world))
     assert main(["run", plan, "--dry-run", "--json", "--config", str(world.config)], manager) == 1
