@@ -45,6 +45,14 @@ EXIT_CODES = f"""exit status:
 environment: REPAC_CONFIG names the default configuration file (else ./repac.toml if present)"""
 
 
+class CommandFailed(RepacError):
+    """A failure ``main`` reports as ``repac: KIND: message`` (and as JSON with ``--json``), exit ``exit_code``."""
+
+    def __init__(self, message: str, kind: str, exit_code: int) -> None:
+        super().__init__(message)
+        self.kind, self.exit_code = kind, exit_code
+
+
 def _dump(data: Any) -> None:
     """``--json``: one JSON document on stdout, for scripts."""
     import json
@@ -281,8 +289,7 @@ def _run_mission(manager: SkillsManager, args: argparse.Namespace) -> int:
     except (*PlanningFailure, PlannerCrash) as error:
         kind = {"NoPlanError": "no plan", "PlannerTimeout": "planner timeout"}.get(type(error).__name__,
                                                                                  "planner crash")
-        print(f"repac: {kind}: {error}", file=sys.stderr)
-        return EXIT_PLANNING_FAILED
+        raise CommandFailed(str(error), kind, EXIT_PLANNING_FAILED) from error
     finally:
         app.close()
     print(report.summary())
@@ -552,8 +559,11 @@ def _main(argv: Sequence[str] | None, words: tuple[str, ...], manager: SkillsMan
         print(f"repac: {error}", file=sys.stderr)
         return error.exit_code
     except RepacError as error:
-        print(f"repac: error: {error}", file=sys.stderr)
-        return EXIT_USAGE
+        kind, code = getattr(error, "kind", "error"), getattr(error, "exit_code", EXIT_USAGE)
+        print(f"repac: {kind}: {error}", file=sys.stderr)
+        if getattr(args, "json", False):  # scripts get a JSON document on every outcome
+            _dump({"ok": False, "error": str(error), "kind": kind, "exit": code})
+        return code
     except KeyboardInterrupt:
         return EXIT_SIGINT
 

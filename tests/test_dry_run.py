@@ -179,7 +179,21 @@ def test_an_unsolvable_mission_is_a_planning_failure(world, manager, capsys):
     mission.write_text(yaml.safe_dump({"name": "kit", "goal": cell.GOAL}), encoding="utf-8")
     assert main(["mission", str(mission), "--dry-run", "--config", str(world.config)], manager) == 3
     assert "no plan:" in capsys.readouterr().err
+    assert main(["mission", str(mission), "--dry-run", "--json", "--config", str(world.config)], manager) == 3
+    out, err = capsys.readouterr()
+    report = json.loads(out)
+    assert (report["ok"], report["kind"], report["exit"]) == (False, "no plan", 3)
+    assert err == f"repac: no plan: {report['error']}\n"
     assert _saved(world) == before
+
+
+def test_bad_input_with_json_is_a_json_error_too(world, manager, capsys):
+    unknown = {"id": "x", "skill": "weld", "parameters": {}}
+    assert main(["run", _plan(world, unknown), "--dry-run", "--json", "--config", str(world.config)], manager) == 2
+    out, err = capsys.readouterr()
+    report = json.loads(out)
+    assert (report["ok"], report["exit"]) == (False, 2) and "weld" in report["error"]
+    assert err == f"repac: error: {report['error']}\n"
 
 
 def test_without_a_symbol_map_every_step_passes_and_the_report_says_so(world, manager, capsys, tmp_path):
