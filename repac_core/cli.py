@@ -148,6 +148,7 @@ def _run_plan(manager: SkillsManager, args: argparse.Namespace) -> int:
     from .config import load_config
     from .task import TaskStatus
 
+    _resume_alone(args, "--check", "--dry-run")
     config = load_config(args.config) if args.config else None
     if args.dry_run:
         _board_file_exists(config)
@@ -174,6 +175,15 @@ def _run_plan(manager: SkillsManager, args: argparse.Namespace) -> int:
         return 0
     print(f"plan {plan.name!r} {task.status}: {task.failure}", file=sys.stderr)
     return 1
+
+
+def _resume_alone(args: argparse.Namespace, *options: str) -> None:
+    """``--resume`` runs what a crash left unfinished: with an option that moves nothing it would be
+    silently ignored, so the combination is refused."""
+    given = [o for o in options if getattr(args, o[2:].replace("-", "_"), False)]
+    if args.resume and given:
+        raise RepacError(f"--resume cannot go with {given[0]}: a resumed run moves the robot "
+                         f"(leave out --resume to {given[0][2:]} the whole plan)")
 
 
 def _board_file_exists(config: Any) -> None:
@@ -250,6 +260,7 @@ def _run_mission(manager: SkillsManager, args: argparse.Namespace) -> int:
     from .app import Application
     from .backend import PlannerCrash, PlanningFailure  # stage 3 only
 
+    _resume_alone(args, "--plan-only", "--dry-run")
     if args.dry_run:
         from .config import DEFAULT_FILE, load_config
 
@@ -463,7 +474,8 @@ def build_parser(manager: SkillsManager, argv: Sequence[str] = ()) -> argparse.A
                           "and KB: the first step that cannot go ahead, or the final state's difference; move "
                           "nothing, write nothing (exit 1: a step refused)")
     run.add_argument("--json", action="store_true", help="with --dry-run: the report as JSON")
-    run.add_argument("--resume", action="store_true", help="go on with the plan's task a crash left unfinished")
+    run.add_argument("--resume", action="store_true", help="go on with the plan's task a crash left unfinished "
+                                                           "(not with --check or --dry-run: refused, exit 2)")
     run.set_defaults(handler=_run)
 
     mission = commands.add_parser("mission", help="plan and run a mission (stage 3)")
@@ -478,7 +490,8 @@ def build_parser(manager: SkillsManager, argv: Sequence[str] = ()) -> argparse.A
                          help="with --plan-only or --dry-run: the report as JSON")
     mission.add_argument("--resume", action="store_true",
                          help="go on with the mission's task a crash left unfinished (its recorded plan), then "
-                              "replan from the world as it is now if needed")
+                              "replan from the world as it is now if needed (not with --plan-only or "
+                              "--dry-run: refused, exit 2)")
     mission.set_defaults(handler=_mission)
 
     _add_domain_commands(commands)

@@ -219,3 +219,11 @@ def test_a_stage2_application_may_configure_the_knowledge_base(world, manager, c
     assert main(["run", plan, "--config", str(config)], manager) == 1  # the KB refuses it at STARTING
     assert f"precondition (holding ?part) is false: (holding {world.part}) does not hold" in capsys.readouterr().err
     assert _saved(world).count('"location": "hand"') == before.count('"location": "hand"') == 0
+
+
+@pytest.mark.parametrize("command", ["run", "mission"])
+def test_resume_with_a_dry_run_is_refused(world, manager, capsys, command):
+    target = _plan(world, _pick(world)) if command == "run" else str(world.tmp / "kit.yaml")
+    assert main([command, target, "--resume", "--dry-run", "--config", str(world.config)], manager) == 2
+    assert capsys.readouterr().err == "repac: error: --resume cannot go with --dry-run: a resumed run moves " \
+                                      "the robot (leave out --resume to dry-run the whole plan)\n"
