@@ -36,11 +36,16 @@ class Application:
             robot = self._build("robot.name", self.manager.make_robot, self.config.robot, self.config.robot_config)
         self.robot = robot
         given = dict(services or {})
-        services = {}
-        for name in _in_stage_order(self.config.components):  # later components use earlier ones
-            services[name] = given.pop(name) if name in given else self._build(
-                f"components.{name}", lambda n, s: self.manager.make_service(n, s, services),
-                name, self.config.components[name])
+        services: dict[str, Any] = {}
+        try:
+            for name in _in_stage_order(self.config.components):  # later components use earlier ones
+                services[name] = given.pop(name) if name in given else self._build(
+                    f"components.{name}", lambda n, s: self.manager.make_service(n, s, services),
+                    name, self.config.components[name])
+        except RepacError:  # the parts built so far are let go (a blackboard's file lock with them)
+            for part in services.values():
+                getattr(part, "close", lambda: None)()
+            raise
         services.update(given)
         self.services = services
         self.context = self.manager.context(robot=robot, services=services)
@@ -92,6 +97,11 @@ class Application:
         """Build a configured part; a failure names the configuration file and key."""
         try:
             return make(name, settings)
+        except ConfigError as error:
+            if not error.source.startswith("<"):  # a file of its own, named already
+                raise ConfigError(self.config.source, key, str(error)) from error
+            inner = f"{key}.{error.key}" if error.key else key  # the component's key within its table
+            raise ConfigError(self.config.source, inner, error.problem) from error
         except RepacError as error:
             raise ConfigError(self.config.source, key, str(error)) from error
 

@@ -73,6 +73,9 @@ class ActionPlan:
         return list(dict.fromkeys(s.skill for s in self.steps))
 
 
+_PLAN_KEYS = frozenset({"name", "description", "steps", "metadata"})
+
+
 def load_plan(path: str | Path, describe: Describe) -> ActionPlan:
     """Read and check a plan file; raises :class:`PlanError` naming file, step and field."""
     path = Path(path)
@@ -86,9 +89,10 @@ def parse_plan(data: Any, describe: Describe, source: str = "<plan>", default_na
         data = {"steps": data}
     if not isinstance(data, dict):
         raise PlanError(source, ["expected a mapping with 'steps' (or a list of steps)"])
-    unknown = set(data) - {"name", "description", "steps", "metadata"}
+    unknown = set(data) - _PLAN_KEYS
     if unknown:
-        raise PlanError(source, [f"unknown key(s) {', '.join(sorted(map(str, unknown)))}"])
+        raise PlanError(source, [f"unknown key(s) {', '.join(sorted(map(str, unknown)))} "
+                                 f"(keys: {', '.join(sorted(_PLAN_KEYS))})"])
     raw_steps = data.get("steps")
     if not isinstance(raw_steps, list) or not raw_steps:
         raise PlanError(source, ["'steps' must be a non-empty list"])

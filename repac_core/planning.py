@@ -23,7 +23,7 @@ from typing import Any
 from .action_table import ActionBinding, bind_actions, read_action_table
 from .backend import PlannerBackend, missing_requirements
 from .description import Literal
-from .errors import MissionError, NoPlanError, PlannerTimeout, PlanningError, RequirementError
+from .errors import ConfigError, MissionError, NoPlanError, PlannerTimeout, PlanningError, RequirementError
 from .formula import Formula
 from .kb import KnowledgeBase
 from .mission import Mission, load_mission, parse_mission
@@ -229,6 +229,9 @@ def make_task_planner(config: Mapping[str, Any], kb: KnowledgeBase, manager: Any
     if isinstance(timeout, bool) or not isinstance(timeout, int | float) or timeout <= 0:
         raise PlanningError("planner: timeout: must be a positive number of seconds")
     factories = {name: entry.value for name, entry in manager.planners.items()}
+    if factories and backend not in factories:  # with none installed, planning says what to install
+        raise ConfigError("<planner>", "backend", f"unknown backend {backend!r} "
+                                                  f"(known: {', '.join(sorted(factories))})")
     options = {k: v for k, v in config.items() if isinstance(v, dict) and k != "actions"}
     unknown_backends = sorted(set(options) - set(factories))
     if unknown_backends:

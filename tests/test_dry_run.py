@@ -227,3 +227,21 @@ def test_resume_with_a_dry_run_is_refused(world, manager, capsys, command):
     assert main([command, target, "--resume", "--dry-run", "--config", str(world.config)], manager) == 2
     assert capsys.readouterr().err == "repac: error: --resume cannot go with --dry-run: a resumed run moves " \
                                       "the robot (leave out --resume to dry-run the whole plan)\n"
+
+
+def test_bad_configuration_and_plan_keys_name_the_file_key_and_what_is_allowed(world, manager, capsys):
+    good = world.config.read_text()
+    world.config.write_text(good.replace("[components.planner]\n", '[components.planner]\nbackend = "fast-downward"\n'))
+    plan = _plan(world, _pick(world))
+    assert main(["run", plan, "--dry-run", "--config", str(world.config)], manager) == 2
+    assert capsys.readouterr().err == (f"repac: error: {world.config}: components.planner.backend: unknown backend "
+                                       "'fast-downward' (known: fast_downward, pyperplan)\n")
+    path = world.tmp / "typo.yaml"
+    path.write_text(yaml.safe_dump({"name": "kit", "stpes": [_pick(world)]}), encoding="utf-8")
+    world.config.write_text(good)
+    assert main(["run", str(path), "--dry-run", "--config", str(world.config)], manager) == 2
+    err = capsys.readouterr().err
+    assert f"{path}" in err and "unknown key(s) stpes (keys: description, metadata, name, steps)" in err, err
+    missing = world.tmp / "gone.yaml"
+    assert main(["run", str(missing), "--config", str(world.config)], manager) == 2
+    assert str(missing) in capsys.readouterr().err
