@@ -36,7 +36,7 @@ class Application:
             robot = self._build("robot.name", self.manager.make_robot, self.config.robot, self.config.robot_config)
         self.robot = robot
         given = dict(services or {})
-        services: dict[str, Any] = {}
+        services = {}
         try:
             for name in _in_stage_order(self.config.components):  # later components use earlier ones
                 services[name] = given.pop(name) if name in given else self._build(
