@@ -65,7 +65,7 @@ def test_an_unknown_robot_or_component_is_named_with_file_and_key(tmp_path):
     path.write_text("[application]\nstage = 2\n[components.blackboard]\npath = 3\n")
     with pytest.raises(ConfigError) as caught:
         Application.from_file(path, manager=manager_with())
-    assert str(caught.value).startswith(f"{path}: components.blackboard: ") and "path: must be a file path" in str(caught.value)
+    assert str(caught.value) == f"{path}: components.blackboard.path: must be a file path"  # one key path
 
 
 def test_the_robot_factory_gets_the_robot_table(tmp_path):
