@@ -90,7 +90,7 @@ def test_an_unknown_blackboard_setting_is_named(tmp_path):
 
     path = tmp_path / "repac.toml"
     path.write_text("[application]\nstage = 2\n[components.blackboard]\npth = 'x.sqlite'\n")
-    with pytest.raises(ConfigError, match="components.blackboard: .*pth: unknown key"):
+    with pytest.raises(ConfigError, match=r"components\.blackboard\.pth: unknown key \(keys: path, aliases, subtypes\)"):
         Application.from_file(path, manager=manager_with())
 
 
