@@ -37,10 +37,15 @@ class Application:
         self.robot = robot
         given = dict(services or {})
         services = {}
-        for name in _in_stage_order(self.config.components):  # later components use earlier ones
-            services[name] = given.pop(name) if name in given else self._build(
-                f"components.{name}", lambda n, s: self.manager.make_service(n, s, services),
-                name, self.config.components[name])
+        try:
+            for name in _in_stage_order(self.config.components):  # later components use earlier ones
+                services[name] = given.pop(name) if name in given else self._build(
+                    f"components.{name}", lambda n, s: self.manager.make_service(n, s, services),
+                    name, self.config.components[name])
+        except RepacError:  # the parts built so far are let go (a blackboard's file lock with them)
+            for part in services.values():
+                getattr(part, "close", lambda: None)()
+            raise
         services.update(given)
         self.services = services
         self.context = self.manager.context(robot=robot, services=services)
@@ -92,6 +97,11 @@ class Application:
         """Build a configured part; a failure names the configuration file and key."""
         try:
             return make(name, settings)
+        except ConfigError as error:
+            if not error.source.startswith("<"):  # a file of its own, named already
+                raise ConfigError(self.config.source, key, str(error)) from error
+            inner = f"{key}.{error.key}" if error.key else key  # the component's key within its table
+            raise ConfigError(self.config.source, inner, error.problem) from error
         except RepacError as error:
             raise ConfigError(self.config.source, key, str(error)) from error
 
@@ -117,16 +127,15 @@ class Application:
     def check_reach(self, plan: ActionPlan) -> ActionPlan:
         """``plan`` if the robot can reach each of its literal poses (or cannot tell), else a
         :class:`PlanError` listing every step it refuses (:func:`repac_core.plan_check.check_plan`)."""
+        from .plan_check import check_plan
         from .robot import ReachQuery
 
-        if not isinstance(self.robot, ReachQuery):
-            return plan
-        from .plan_check import check_plan
-
-        problems, _ = check_plan(plan, self.manager.skill_class, self.robot)
+        robot = self.robot if isinstance(self.robot, ReachQuery) else None  # the groups need no robot
+        problems, _ = check_plan(plan, self.manager.skill_class, robot)
         if problems:
-            name = getattr(getattr(self.robot, "info", None), "name", "?")
-            raise PlanError(plan.source, [f"{p} (robot {name!r}; nothing moved)" for p in problems])
+            name = getattr(getattr(robot, "info", None), "name", None)
+            asked = "nothing moved" if name is None else f"robot {name!r}; nothing moved"
+            raise PlanError(plan.source, [f"{p} ({asked})" for p in problems])
         return plan
 
     @property

@@ -45,6 +45,14 @@ EXIT_CODES = f"""exit status:
 environment: REPAC_CONFIG names the default configuration file (else ./repac.toml if present)"""
 
 
+class CommandFailed(RepacError):
+    """A failure ``main`` reports as ``repac: KIND: message`` (and as JSON with ``--json``), exit ``exit_code``."""
+
+    def __init__(self, message: str, kind: str, exit_code: int) -> None:
+        super().__init__(message)
+        self.kind, self.exit_code = kind, exit_code
+
+
 def _dump(data: Any) -> None:
     """``--json``: one JSON document on stdout, for scripts."""
     import json
@@ -140,7 +148,10 @@ def _run_plan(manager: SkillsManager, args: argparse.Namespace) -> int:
     from .config import load_config
     from .task import TaskStatus
 
+    _resume_alone(args, "--check", "--dry-run")
     config = load_config(args.config) if args.config else None
+    if args.dry_run:
+        _board_file_exists(config)
     app = Application.from_file(None, manager=manager) if config is None else Application(config, manager=manager)
     try:
         # --check and --dry-run list the reach problems themselves, so the load does not refuse them
@@ -164,6 +175,27 @@ def _run_plan(manager: SkillsManager, args: argparse.Namespace) -> int:
         return 0
     print(f"plan {plan.name!r} {task.status}: {task.failure}", file=sys.stderr)
     return 1
+
+
+def _resume_alone(args: argparse.Namespace, *options: str) -> None:
+    """``--resume`` runs what a crash left unfinished: with an option that moves nothing it would be
+    silently ignored, so the combination is refused."""
+    given = [o for o in options if getattr(args, o[2:].replace("-", "_"), False)]
+    if args.resume and given:
+        raise RepacError(f"--resume cannot go with {given[0]}: a resumed run moves the robot "
+                         f"(leave out --resume to {given[0][2:]} the whole plan)")
+
+
+def _board_file_exists(config: Any) -> None:
+    """A dry run reads the blackboard file and writes nothing: opening a missing one would create it
+    (empty, with its lock), so a missing file is refused before the application starts."""
+    if config is None or config.stage < 2:
+        return
+    table = config.components.get("blackboard")
+    path = table.get("path", "repac-state.sqlite") if isinstance(table, dict) else None
+    if isinstance(path, str) and path != ":memory:" and not Path(path).exists():
+        raise RepacError(f"no blackboard file {path} (the dry run reads it; run the application once or "
+                         "seed the board first, or set components.blackboard.path)")
 
 
 def _check_plan(app: Application, plan: Any) -> int:
@@ -228,6 +260,12 @@ def _run_mission(manager: SkillsManager, args: argparse.Namespace) -> int:
     from .app import Application
     from .backend import PlannerCrash, PlanningFailure  # stage 3 only
 
+    _resume_alone(args, "--plan-only", "--dry-run")
+    if args.dry_run:
+        from .config import DEFAULT_FILE, load_config
+
+        source = args.config or (DEFAULT_FILE if Path(DEFAULT_FILE).exists() else None)
+        _board_file_exists(load_config(source) if source else None)
     app = Application.from_file(args.config, manager=manager)
     try:
         planner = app.planner
@@ -262,8 +300,7 @@ def _run_mission(manager: SkillsManager, args: argparse.Namespace) -> int:
     except (*PlanningFailure, PlannerCrash) as error:
         kind = {"NoPlanError": "no plan", "PlannerTimeout": "planner timeout"}.get(type(error).__name__,
                                                                                  "planner crash")
-        print(f"repac: {kind}: {error}", file=sys.stderr)
-        return EXIT_PLANNING_FAILED
+        raise CommandFailed(str(error), kind, EXIT_PLANNING_FAILED) from error
     finally:
         app.close()
     print(report.summary())
@@ -318,11 +355,13 @@ def _narrowing(pairs: list[str]) -> dict[str, dict[str, str]]:
 
 def _domain_generate(manager: SkillsManager, args: argparse.Namespace) -> int:
     from .domain_tools import generate_domain
+    from .output_file import check_output, write_output
 
+    check_output(args.output, [args.config])
     text = generate_domain((manager.describe(n) for n in manager.skills), args.name,
                            subtypes=_subtypes(args), narrow=_narrowing(args.narrow), actions=_action_table(args))
     if args.output:
-        Path(args.output).write_text(text, encoding="utf-8")
+        write_output(args.output, text)
         print(f"wrote {args.output}")
     else:
         print(text, end="")
@@ -435,7 +474,8 @@ def build_parser(manager: SkillsManager, argv: Sequence[str] = ()) -> argparse.A
                           "and KB: the first step that cannot go ahead, or the final state's difference; move "
                           "nothing, write nothing (exit 1: a step refused)")
     run.add_argument("--json", action="store_true", help="with --dry-run: the report as JSON")
-    run.add_argument("--resume", action="store_true", help="go on with the plan's task a crash left unfinished")
+    run.add_argument("--resume", action="store_true", help="go on with the plan's task a crash left unfinished "
+                                                           "(not with --check or --dry-run: refused, exit 2)")
     run.set_defaults(handler=_run)
 
     mission = commands.add_parser("mission", help="plan and run a mission (stage 3)")
@@ -450,7 +490,8 @@ def build_parser(manager: SkillsManager, argv: Sequence[str] = ()) -> argparse.A
                          help="with --plan-only or --dry-run: the report as JSON")
     mission.add_argument("--resume", action="store_true",
                          help="go on with the mission's task a crash left unfinished (its recorded plan), then "
-                              "replan from the world as it is now if needed")
+                              "replan from the world as it is now if needed (not with --plan-only or "
+                              "--dry-run: refused, exit 2)")
     mission.set_defaults(handler=_mission)
 
     _add_domain_commands(commands)
@@ -531,8 +572,11 @@ def _main(argv: Sequence[str] | None, words: tuple[str, ...], manager: SkillsMan
         print(f"repac: {error}", file=sys.stderr)
         return error.exit_code
     except RepacError as error:
-        print(f"repac: error: {error}", file=sys.stderr)
-        return EXIT_USAGE
+        kind, code = getattr(error, "kind", "error"), getattr(error, "exit_code", EXIT_USAGE)
+        print(f"repac: {kind}: {error}", file=sys.stderr)
+        if getattr(args, "json", False):  # scripts get a JSON document on every outcome
+            _dump({"ok": False, "error": str(error), "kind": kind, "exit": code})
+        return code
     except KeyboardInterrupt:
         return EXIT_SIGINT
 

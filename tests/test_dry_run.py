@@ -104,6 +104,23 @@ def test_the_first_refused_step_is_named_with_what_is_the_case_instead(world, ma
     assert _saved(world) == before
 
 
+def test_the_refusal_counts_the_plans_steps_not_those_tried(world, manager, capsys):
+    plan = _plan(world, _place(world), _pick(world), _place(world, "again"))
+    assert main(["run", plan, "--dry-run", "--config", str(world.config)], manager) == 1
+    assert "plan 'kit': step 1 of 3 cannot go ahead" in capsys.readouterr().err
+
+
+def test_a_dry_run_creates_no_blackboard_file(world, manager, capsys):
+    for path in world.tmp.glob("kitting.sqlite*"):  # the board and its lock: an empty folder
+        path.unlink()
+    plan = _plan(world, _pick(world))
+    assert main(["run", plan, "--dry-run", "--config", str(world.config)], manager) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"repac: error: no blackboard file {world.state} (the dry run reads it") and \
+        err.count("\n") == 1, err
+    assert sorted(p.name for p in world.tmp.iterdir()) == ["plan.yaml", "repac.toml"]
+
+
 def test_the_report_as_json(world, manager, capsys):
     plan = _plan(world, _place(world))
     assert main(["run", plan, "--dry-run", "--json", "--config", str(world.config)], manager) == 1
@@ -162,7 +179,21 @@ def test_an_unsolvable_mission_is_a_planning_failure(world, manager, capsys):
     mission.write_text(yaml.safe_dump({"name": "kit", "goal": cell.GOAL}), encoding="utf-8")
     assert main(["mission", str(mission), "--dry-run", "--config", str(world.config)], manager) == 3
     assert "no plan:" in capsys.readouterr().err
+    assert main(["mission", str(mission), "--dry-run", "--json", "--config", str(world.config)], manager) == 3
+    out, err = capsys.readouterr()
+    report = json.loads(out)
+    assert (report["ok"], report["kind"], report["exit"]) == (False, "no plan", 3)
+    assert err == f"repac: no plan: {report['error']}\n"
     assert _saved(world) == before
+
+
+def test_bad_input_with_json_is_a_json_error_too(world, manager, capsys):
+    unknown = {"id": "x", "skill": "weld", "parameters": {}}
+    assert main(["run", _plan(world, unknown), "--dry-run", "--json", "--config", str(world.config)], manager) == 2
+    out, err = capsys.readouterr()
+    report = json.loads(out)
+    assert (report["ok"], report["exit"]) == (False, 2) and "weld" in report["error"]
+    assert err == f"repac: error: {report['error']}\n"
 
 
 def test_without_a_symbol_map_every_step_passes_and_the_report_says_so(world, manager, capsys, tmp_path):
@@ -188,3 +219,29 @@ def test_a_stage2_application_may_configure_the_knowledge_base(world, manager, c
     assert main(["run", plan, "--config", str(config)], manager) == 1  # the KB refuses it at STARTING
     assert f"precondition (holding ?part) is false: (holding {world.part}) does not hold" in capsys.readouterr().err
     assert _saved(world).count('"location": "hand"') == before.count('"location": "hand"') == 0
+
+
+@pytest.mark.parametrize("command", ["run", "mission"])
+def test_resume_with_a_dry_run_is_refused(world, manager, capsys, command):
+    target = _plan(world, _pick(world)) if command == "run" else str(world.tmp / "kit.yaml")
+    assert main([command, target, "--resume", "--dry-run", "--config", str(world.config)], manager) == 2
+    assert capsys.readouterr().err == "repac: error: --resume cannot go with --dry-run: a resumed run moves " \
+                                      "the robot (leave out --resume to dry-run the whole plan)\n"
+
+
+def test_bad_configuration_and_plan_keys_name_the_file_key_and_what_is_allowed(world, manager, capsys):
+    good = world.config.read_text()
+    world.config.write_text(good.replace("[components.planner]\n", '[components.planner]\nbackend = "fast-downward"\n'))
+    plan = _plan(world, _pick(world))
+    assert main(["run", plan, "--dry-run", "--config", str(world.config)], manager) == 2
+    assert capsys.readouterr().err == (f"repac: error: {world.config}: components.planner.backend: unknown backend "
+                                       "'fast-downward' (known: fast_downward, pyperplan)\n")
+    path = world.tmp / "typo.yaml"
+    path.write_text(yaml.safe_dump({"name": "kit", "stpes": [_pick(world)]}), encoding="utf-8")
+    world.config.write_text(good)
+    assert main(["run", str(path), "--dry-run", "--config", str(world.config)], manager) == 2
+    err = capsys.readouterr().err
+    assert f"{path}" in err and "unknown key(s) stpes (keys: description, metadata, name, steps)" in err, err
+    missing = world.tmp / "gone.yaml"
+    assert main(["run", str(missing), "--config", str(world.config)], manager) == 2
+    assert str(missing) in capsys.readouterr().err
