@@ -76,17 +76,25 @@ def find_resume_point(record: Path, plan: ActionPlan) -> ResumePoint:
     chain = _chain(last, {t.id: t for t in mine})
     events = [e for task in chain for e in read_task(record, task.id)[1]]
     done, results = _done(events)
-    first = next((i for i, step in enumerate(plan.steps) if step.id not in done), len(plan.steps))
-    note = f"resuming task {last.id} of plan {plan.name!r}: {first} of {len(plan.steps)} step(s) were done"
+    first, landed = 0, []
+    while first < len(plan.steps):  # done, or interrupted after its board changes landed (in any task of the chain)
+        step = plan.steps[first]
+        if step.id in done:
+            first += 1
+            continue
+        started = [e for e in events if e.kind == "step" and e.name == step.id and e.what == "started"]
+        if not (started and _landed(events, started[-1])):
+            break
+        first += 1
+        landed.append(step.id)
+        results[step.id] = {}  # done, its results unknown (no later step needs them: checked below)
+        _check_no_use(plan, first, step.id)
+    note = f"resuming task {last.id} of plan {plan.name!r}: {first - len(landed)} of {len(plan.steps)} step(s) were done"
+    for step_id in landed:
+        note += f"; step {step_id!r} was interrupted after its blackboard changes were written: it counts as done"
     if first < len(plan.steps):
         step = plan.steps[first]
-        started = [e for e in events if e.kind == "step" and e.name == step.id and e.what == "started"]
-        if started and _landed(events, started[-1]):
-            first += 1
-            results[step.id] = {}  # done, its results unknown (no later step needs them: checked below)
-            note += f"; step {step.id!r} was interrupted after its blackboard changes were written: it counts as done"
-            _check_no_use(plan, first, step.id)
-        elif started:
+        if any(e.kind == "step" and e.name == step.id and e.what == "started" for e in events):
             note += (f"; step {step.id!r} ({step.skill}) was interrupted before its changes were written: "
                      "it runs again, its preconditions checked as it starts")
     if first < len(plan.steps):
@@ -140,7 +148,14 @@ def _landed(events: list[EventRecord], started: EventRecord) -> bool:
     SQLite transaction); with a record file of its own, a crash in the instant between
     the two commits would go unseen.
     """
-    return any(e.kind == "board" for e in events if e.seq > started.seq)
+    for event in events:  # the step's own changes: up to the next step's start (of this task or a later one)
+        if event.seq <= started.seq:
+            continue
+        if event.kind == "step" and event.what == "started":
+            return False
+        if event.kind == "board":
+            return True
+    return False
 
 
 def _check_no_use(plan: ActionPlan, first: int, step_id: str) -> None:

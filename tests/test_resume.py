@@ -26,10 +26,10 @@ BRICKS = 6
 SEED = int(os.environ.get("REPAC_RESUME_SEED", "15"))
 
 
-def _plan_text(long_step: int | None = None, hang: int | None = None) -> str:
+def _plan_text(long_step: int | None = None, hang: int | None = None, long_cycles: int = 100_000) -> str:
     lines = ["name: shelve", "steps:"]
     for i in range(1, BRICKS + 1):
-        cycles = 100_000 if i == long_step else 20
+        cycles = long_cycles if i == long_step else 20
         lines.append(f"  - {{id: put{i}, skill: transfer, parameters: {{brick: brick{i}, slot: slot{i}, "
                      f"cycles: {cycles}, hang: {'true' if i == hang else 'false'}}}}}")
     return "\n".join(lines) + "\n"
@@ -57,6 +57,21 @@ def _wait_count(process: Process, text: str, count: int, timeout: float = 120) -
     with process._new:
         process._new.wait_for(lambda: process.ended or seen() >= count, timeout)
     assert seen() >= count, process.lines
+
+
+def _wait_recorded(folder, step_id: str, timeout: float = 120) -> None:
+    """Until the record in ``folder`` holds the start of step ``step_id`` (polled: another process writes it)."""
+    import threading
+    import time
+
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        for task in read_tasks(folder / "state.sqlite"):
+            if any(e.kind == "step" and e.name == step_id and e.what == "started"
+                   for e in read_task(folder / "state.sqlite", task.id)[1]):
+                return
+        threading.Event().wait(0.02)
+    raise AssertionError(f"the record never showed step {step_id} started")
 
 
 def _kill(process: Process) -> int:
@@ -167,6 +182,24 @@ def test_a_kill_after_a_steps_changes_were_written_counts_it_done_and_never_plac
     assert ("3 of 6 step(s) were done; step 'put4' was interrupted after its blackboard changes were written: "
             "it counts as done; going on with step 5 ('put5')") in out
     assert "[4/6]" not in out and "[5/6] put5 (transfer) done" in out
+    _check_the_end(cell)
+
+
+def test_a_step_counted_done_in_an_earlier_resume_stays_done_in_the_next(cell):
+    """Kill 1 after put4's changes landed (counted done, no done event); the resume does put5 and
+    is killed in put6; the second resume goes on with put6: put5 is never run twice."""
+    (cell / "plan.yaml").write_text(_plan_text(long_step=6, hang=4, long_cycles=2000))  # put6: about 10 s
+    first = _run(cell)
+    _wait_count(first, "status transfer: COMPLETE -> RESETTING", 4)
+    assert _kill(first) == -signal.SIGKILL
+    second = _run(cell, "--resume")
+    _wait_count(second, "[6/6] put6 (transfer) ...", 1)  # put6 (100,000 cycles) runs
+    _wait_recorded(cell, "put6")  # and the record holds its start, with put5's end
+    assert _kill(second) == -signal.SIGKILL
+    code, out, err = _run(cell, "--resume").finish()
+    assert code == 0, (out, err)
+    assert "step 'put4' was interrupted after its blackboard changes were written: it counts as done" in out
+    assert "going on with step 6 ('put6')" in out and "[5/6]" not in out
     _check_the_end(cell)
 
 
