@@ -367,6 +367,10 @@ def _git_state(path: Path) -> str:
 
 
 def main() -> None:
+    # pyperplan is Python: each process's hash seed orders its sets differently, and so its search
+    # (the same files took 0.27-0.33 s from run to run). One seed for every planner process here
+    # makes both sides of a pair search alike, so the ratio measures repac, not the seed.
+    os.environ.setdefault("PYTHONHASHSEED", "0")
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3, help="interleaved repac/direct pairs per point (median)")
     parser.add_argument("--quick", action="store_true", help="N up to 40 only, naive at 40, no pyperplan")
