@@ -127,9 +127,10 @@ def test_kills_at_random_moments_each_resumed_to_completion_place_every_brick_on
         folder.mkdir()
         (folder / "repac.toml").write_text('[application]\nstage = 2\n[components.blackboard]\n'
                                            'path = "state.sqlite"\n')
-        (folder / "plan.yaml").write_text(_plan_text())
+        # the last step runs ~2 s: the kill, at most 0.08 s after a marker of an earlier step, lands before the end
+        (folder / "plan.yaml").write_text(_plan_text(long_step=BRICKS, long_cycles=400))
         assert Process(sys.executable, str(DRIVER), "seed", "repac.toml", str(BRICKS), cwd=folder).finish()[0] == 0
-        step = rng.randint(1, BRICKS - 2)  # two steps (>= 0.2 s) are left after the marker
+        step = rng.randint(1, BRICKS - 2)  # two steps, the long one among them, are left after the marker
         marker = f"[{step}/{BRICKS}] put{step} (transfer) " + rng.choice(["...", "done in"])
         first = _run(folder)
         first.wait_for(marker)
