@@ -108,6 +108,8 @@ class StopOnSignals:
 
 def _busy(controller: Any) -> bool:
     """Whether ``controller`` has a current task that has not finished (what ``interrupt`` stops)."""
+    from .task import FINISHED  # here: the task module imports this one
+
     task = getattr(controller, "current", None)
-    return task is not None and task.status.value not in ("done", "failed", "stopped")
+    return task is not None and task.status not in FINISHED
 
