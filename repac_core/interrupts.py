@@ -26,6 +26,7 @@ from types import FrameType
 from typing import Any
 
 from .errors import RepacError
+from .task import FINISHED
 
 #: The signals the guard handles.
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -108,8 +109,6 @@ class StopOnSignals:
 
 def _busy(controller: Any) -> bool:
     """Whether ``controller`` has a current task that has not finished (what ``interrupt`` stops)."""
-    from .task import FINISHED  # here: the task module imports this one
-
     task = getattr(controller, "current", None)
     return task is not None and task.status not in FINISHED
 
